@@ -1,0 +1,61 @@
+cmake_minimum_required(VERSION 3.20)
+project(cfddem VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_package(MPI REQUIRED COMPONENTS C CXX)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PETSC REQUIRED IMPORTED_TARGET PETSc)
+set(HDF5_PREFER_PARALLEL TRUE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+if(NOT HDF5_IS_PARALLEL)
+  message(FATAL_ERROR "cfddem needs the parallel (MPI) HDF5: install libhdf5-openmpi-dev")
+endif()
+find_package(yaml-cpp REQUIRED)
+
+# PETSc's pkg-config flags carry -D_FORTIFY_SOURCE=2 -Wdate-time; keep only what we need.
+get_target_property(_petsc_cflags PkgConfig::PETSC INTERFACE_COMPILE_OPTIONS)
+if(_petsc_cflags)
+  list(FILTER _petsc_cflags EXCLUDE REGEX "FORTIFY|date-time")
+  set_target_properties(PkgConfig::PETSC PROPERTIES INTERFACE_COMPILE_OPTIONS "${_petsc_cflags}")
+endif()
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+# One library per module; dependencies point one way: core <- config <- grid <- bc <- gas <- io, diag <- app.
+function(cfddem_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;DEPS" ${ARGN})
+  add_library(cfddem_${name} ${M_SOURCES})
+  target_include_directories(cfddem_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include)
+  target_link_libraries(cfddem_${name} PUBLIC ${M_DEPS})
+endfunction()
+
+cfddem_module(core   SOURCES src/core/error.cpp src/core/log.cpp
+                     DEPS PkgConfig::PETSC MPI::MPI_CXX)
+target_compile_definitions(cfddem_core PUBLIC CFDDEM_VERSION="${PROJECT_VERSION}")
+cfddem_module(config SOURCES src/config/schema.cpp src/config/case.cpp DEPS cfddem_core yaml-cpp)
+cfddem_module(grid   SOURCES src/grid/grid.cpp DEPS cfddem_config)
+cfddem_module(bc     SOURCES src/bc/boundaries.cpp DEPS cfddem_grid)
+cfddem_module(gas    SOURCES src/gas/gas_solver.cpp src/gas/pressure.cpp src/gas/properties.cpp src/gas/porous.cpp
+                     DEPS cfddem_bc)
+cfddem_module(io     SOURCES src/io/snapshot.cpp DEPS cfddem_gas HDF5::HDF5)
+cfddem_module(diag   SOURCES src/diag/monitors.cpp DEPS cfddem_gas)
+cfddem_module(app    SOURCES src/app/simulation.cpp src/app/cli.cpp DEPS cfddem_io cfddem_diag)
+
+add_executable(cfddem src/main.cpp)
+target_link_libraries(cfddem PRIVATE cfddem_app)
+
+add_executable(cfddem_bench tools/bench_gas.cpp)
+target_link_libraries(cfddem_bench PRIVATE cfddem_app)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

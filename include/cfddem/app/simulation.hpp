@@ -1,0 +1,46 @@
+// Simulation: owns the parts of a run (grid, gas, output, monitors) and runs the time loop.
+#pragma once
+#include <memory>
+
+#include "cfddem/diag/monitors.hpp"
+#include "cfddem/io/snapshot.hpp"
+
+namespace cfddem::app {
+
+struct RunSummary {
+  Int steps = 0;
+  Real t = 0;
+  double wall_seconds = 0;
+  Int ksp_its = 0;
+  Real max_mass_residual = 0;
+};
+
+struct RunOptions {
+  bool write_output = true;  // snapshots, monitors
+  bool progress = true;      // progress lines on rank 0
+};
+
+class Simulation {
+ public:
+  // Collective on comm.
+  Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions opt = {});
+  ~Simulation();
+  // Runs to time.end (or to t_stop if smaller). Collective.
+  RunSummary run(Real t_stop = -1);
+  gas::GasSolver& gas() { return *gas_; }
+  const grid::Grid& grid() const { return *grid_; }
+  Real time() const { return t_; }
+
+ private:
+  MPI_Comm comm_;
+  config::CaseConfig cfg_;
+  RunOptions opt_;
+  std::unique_ptr<grid::Grid> grid_;
+  std::unique_ptr<gas::GasSolver> gas_;
+  std::unique_ptr<io::SnapshotWriter> snap_;
+  std::unique_ptr<diag::Monitors> mon_;
+  Real t_ = 0;
+  Int step_ = 0;
+};
+
+}  // namespace cfddem::app

@@ -1,0 +1,174 @@
+// The case: plain structs that the schema fills (SI units throughout), and the functions that read a
+// case file into them. Every key is declared once, in src/config/case.cpp.
+#pragma once
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "cfddem/config/schema.hpp"
+
+namespace cfddem::config {
+
+struct Box {
+  Vec3 lo{0, 0, 0};  // lower corner [m]
+  Vec3 hi{0, 0, 0};  // upper corner [m]
+  bool contains(const Vec3& x) const {
+    for (int d = 0; d < 3; ++d)
+      if (x[d] < lo[d] || x[d] > hi[d]) return false;
+    return true;
+  }
+};
+
+struct DomainConfig {
+  Vec3 origin{0, 0, 0};  // lower corner of the box [m]
+  Vec3 size{0, 0, 0};    // edge lengths [m]
+};
+
+struct GridConfig {
+  Int3 cells{0, 0, 0};  // cells per direction [-]
+  Bool3 periodic{false, false, false};
+};
+
+enum class GasModel { Compressible, Incompressible };
+enum class PropertyModel { Constant, Sutherland };
+
+// mu(T) or k(T): constant, or Sutherland's law value * (T/T_ref)^1.5 (T_ref + S)/(T + S).
+struct PropertyLaw {
+  PropertyModel model = PropertyModel::Constant;
+  Real value = 0;  // value at T_ref (or everywhere) [unit of the property]
+  Real T_ref = 273.15;  // [K]
+  Real S = 110.4;       // Sutherland constant [K]
+};
+
+struct GasConfig {
+  GasModel model = GasModel::Compressible;
+  bool energy = true;
+  Real molar_mass = 0.028964;  // [kg/mol]
+  Real density = 1.2;          // incompressible density [kg/m^3]
+  Real cp = 1005;              // [J/(kg K)]
+  PropertyLaw viscosity;       // [Pa s]
+  PropertyLaw conductivity;    // [W/(m K)]
+  Real heat_source = 0;        // uniform volumetric heating [W/m^3]
+};
+
+struct Region {  // an initial-condition override in a box
+  Box box;
+  Real temperature = -1;  // [K], < 0: keep
+  Vec3 velocity{0, 0, 0};  // superficial [m/s]
+  bool set_velocity = false;
+};
+
+struct InitialConfig {
+  Real pressure = 101325;   // [Pa]
+  Real temperature = 300;   // [K]
+  Vec3 velocity{0, 0, 0};   // superficial velocity [m/s]
+  std::vector<Region> regions;
+};
+
+enum class PorousDrag { None, Ergun };
+// A zone of prescribed gas fraction eps with an Ergun-type resistance (a fixed bed of spheres of d_p).
+struct PorousZone {
+  Box box;
+  Real eps = 0.4;  // gas fraction [-]
+  Real d_p = 1e-3;  // sphere diameter [m]
+  PorousDrag drag = PorousDrag::Ergun;
+};
+
+enum class FaceKind { Wall, Inlet, Outlet, Periodic };
+enum class Slip { NoSlip, FreeSlip };
+enum class Thermal { Adiabatic, Temperature };
+
+// A rectangular inlet patch on a face; (a, b) are the face's tangential coordinates in the cyclic order
+// of the axes: on an x face (y, z), on a y face (z, x), on a z face (x, y).
+struct Patch {
+  std::array<Real, 2> lo{0, 0};  // [m]
+  std::array<Real, 2> hi{0, 0};  // [m]
+  Real mass_flux = -1;   // superficial mass flux into the domain [kg/(m^2 s)], < 0: use velocity
+  Real velocity = 0;     // superficial normal velocity into the domain [m/s]
+  Real temperature = 300;  // [K]
+  Real start = 0;        // switched on at [s]
+  Real end = 1e30;       // switched off at [s]
+};
+
+struct FaceConfig {
+  FaceKind kind = FaceKind::Wall;
+  Slip slip = Slip::NoSlip;
+  Thermal thermal = Thermal::Adiabatic;
+  Real temperature = 300;  // wall or inlet temperature; backflow temperature at outlets [K]
+  Real velocity = 0;       // inlet: superficial normal velocity into the domain [m/s]
+  Real mass_flux = -1;     // inlet: superficial mass flux [kg/(m^2 s)], < 0: use velocity
+  Real pressure = 101325;  // outlet pressure [Pa]
+  std::vector<Patch> patches;
+};
+
+struct BoundaryConfig {
+  std::array<FaceConfig, 6> faces;  // x_min, x_max, y_min, y_max, z_min, z_max
+};
+
+struct TimeConfig {
+  Real end = 0;        // [s]
+  Real dt = 0;         // fixed step [s]; 0: from the CFL limit
+  Real cfl = 0.5;      // [-]
+  Real dt_max = 1e-3;  // [s]
+  Real dt_min = 1e-12; // below this the run stops as broken down [s]
+};
+
+enum class Advection { Upwind, Tvd };
+
+struct SolverConfig {
+  Real pressure_rtol = 1e-8;   // KSP relative tolerance
+  Real pressure_atol = 1e-14;  // KSP absolute tolerance (on the scaled residual)
+  Real mass_tol = 1e-10;       // outer-iteration tolerance: max |mass residual| dt / (eps rho) [-]
+  Int max_outer = 20;
+  Advection advection = Advection::Tvd;
+};
+
+struct PlaneDrop {  // pressure difference p(a) - p(b) between two planes normal to axis
+  std::string name;
+  Int axis = 2;
+  Real a = 0, b = 0;  // plane positions [m]
+};
+struct Profile {  // plane averages of a field along an axis
+  std::string field = "T";
+  Int axis = 2;
+};
+
+struct OutputConfig {
+  std::string directory = "out";
+  Real interval = 0;          // snapshot interval [s]; 0: only the final state
+  Real monitor_interval = 0;  // monitor CSV interval [s]; 0: every step
+  Real progress_seconds = 5;  // wall seconds between progress lines [s]
+  std::vector<PlaneDrop> pressure_drops;
+  std::vector<Profile> profiles;
+};
+
+struct CaseConfig {
+  std::string file;  // where it came from
+  std::string title;
+  Vec3 gravity{0, 0, -9.81};  // [m/s^2]
+  DomainConfig domain;
+  GridConfig grid;
+  GasConfig gas;
+  InitialConfig initial;
+  std::vector<PorousZone> porous;
+  BoundaryConfig boundaries;
+  TimeConfig time;
+  SolverConfig solver;
+  OutputConfig output;
+  std::vector<std::pair<std::string, std::string>> petsc;
+};
+
+extern const char* const kFaceNames[6];
+
+// Declares the whole schema bound to cfg.
+void declare(Section& s, CaseConfig& cfg);
+// Parses YAML text (file names the source in messages). Throws InputError.
+CaseConfig parse_case(const std::string& text, const std::string& file);
+// Reads the file (on every rank that calls it). Throws InputError.
+CaseConfig read_case(const std::string& path);
+// The fully resolved case as YAML with units.
+std::string resolved_text(CaseConfig cfg);
+// The case-format reference (Markdown).
+std::string schema_markdown();
+
+}  // namespace cfddem::config

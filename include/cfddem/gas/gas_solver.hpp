@@ -1,0 +1,111 @@
+// The gas phase: volume-averaged compressible (ideal gas) or incompressible Navier-Stokes with the
+// energy equation (the reference paper's eqs. 1 and 3; Patil, Peters, van der Hoef, Kuipers), finite
+// volumes on the MAC grid, a pressure-correction scheme solved with KSP.
+//
+// One step, t -> t + dt:
+//  1. energy (explicit advection with TVD face values and conduction with k_eff = (1 - sqrt(eps_p))/eps k,
+//     implicit in the particle exchange coefficient) using the mass fluxes of the previous step;
+//  2. momentum predictor (explicit advection and full viscous stress div(eps tau), implicit in the
+//     drag coefficient K);
+//  3. pressure correction: eps psi dp/dt - div(c grad dp) = -R (R the continuity residual, psi = 1/(R_s T)
+//     for the ideal gas), iterated until max |R| dt/(eps rho) < solver.mass_tol;
+//  4. mass fluxes for the next step.
+//
+// Particle coupling enters only through fields: the gas fraction eps and the sources, each an implicit
+// coefficient and an explicit part (momentum: -K u + f; energy: -H T + Q). They are allocated on request.
+#pragma once
+#include <memory>
+#include <string>
+
+#include "cfddem/bc/boundaries.hpp"
+#include "cfddem/gas/pressure.hpp"
+#include "cfddem/gas/properties.hpp"
+
+namespace cfddem::gas {
+
+struct StepInfo {
+  Int outer = 0;          // pressure-correction iterations
+  Int ksp_its = 0;        // KSP iterations, summed over outer iterations
+  Real mass_residual = 0; // final max |R| dt/(eps rho)
+  Real pressure_seconds = 0;
+};
+
+struct TimeStepLimit {
+  Real dt = 0;
+  const char* limit = "";  // "advective", "diffusive", "dt_max"
+};
+
+class GasSolver {
+ public:
+  // Collective on g.comm().
+  GasSolver(const grid::Grid& g, const config::CaseConfig& cfg);
+  ~GasSolver();
+  GasSolver(const GasSolver&) = delete;
+  GasSolver& operator=(const GasSolver&) = delete;
+
+  // Sets the initial state (config.initial, porous zones). Collective.
+  void initialize();
+  // Advances from t to t + dt. Collective. Throws BreakdownError with step, place and quantity.
+  StepInfo step(Real t, Real dt);
+  // Largest stable step for the current state. Collective.
+  TimeStepLimit stable_dt(Real cfl, Real dt_max) const;
+
+  // ---- seams for the particle phase ----
+  void enable_momentum_sources();  // allocates K and f
+  void enable_energy_sources();    // allocates H and Q
+  grid::Field& eps() { return eps_; }
+  grid::Field& K() { return K_; }              // implicit momentum coefficient [kg/(m^3 s)]
+  grid::Field& f(int d) { return f_[d]; }      // explicit momentum source [N/m^3]
+  grid::Field& H() { return H_; }              // implicit energy coefficient [W/(m^3 K)]
+  grid::Field& Q() { return Q_; }              // explicit energy source [W/m^3]
+
+  // ---- state (owned values in the local vectors; ghosts refreshed by the solver) ----
+  const grid::Grid& grid() const { return g_; }
+  const Properties& props() const { return props_; }
+  const bc::Boundaries& boundaries() const { return bc_; }
+  grid::Field& p() { return p_; }
+  grid::Field& rho() { return rho_; }
+  grid::Field& T() { return T_; }       // allocated when the energy equation is on
+  grid::Field& u(int d) { return u_[d]; }
+  grid::Field& F(int d) { return F_[d]; }  // mass flux eps rho u at faces [kg/(m^2 s)]
+  bool energy() const { return energy_; }
+  Real uniform_T() const { return T0_; }  // temperature when the energy equation is off
+  // Cell-centred velocity (average of the two faces) into a 3-dof vector on grid().da3(). Collective.
+  void cell_velocity(Vec out);
+  Int pressure_levels() const { return psolve_->levels(); }
+  // Local bytes held by the solver's fields.
+  double field_bytes() const;
+
+ private:
+  void refresh_scalars();
+  void refresh_velocity();
+  void fill_velocity_ghosts();
+  void fill_scalar_ghosts(grid::Field& fld, bool temperature);
+  void update_properties();
+  void update_porous_drag();
+  void solve_energy(Real dt);
+  void momentum_predictor(Real dt);
+  StepInfo pressure_correction(Real dt);
+  void compute_mass_fluxes();
+  Real continuity_residual(Real dt, bool fill_rhs);  // max |R| dt/(eps rho), collective
+  void assemble_pressure(Real dt);
+  void correct(Real dt);
+  void check_state(Real t) const;
+
+  const grid::Grid& g_;
+  const config::CaseConfig& cfg_;
+  Properties props_;
+  bc::Boundaries bc_;
+  std::unique_ptr<PressureSolver> psolve_;
+  bool energy_;
+  Real T0_;
+  grid::Field p_, rho_, T_, eps_, m_old_, mu_, kc_;
+  grid::Field u_[3], unew_[3], F_[3];
+  grid::Field K_, f_[3], H_, Q_;
+  grid::Field K_porous_;  // Ergun resistance of porous zones (allocated when there are zones)
+  Vec dp_local_ = nullptr;
+  bool assembled_once_ = false;
+  Int steps_ = 0;
+};
+
+}  // namespace cfddem::gas

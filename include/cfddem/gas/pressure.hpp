@@ -1,0 +1,38 @@
+// The pressure-correction system: a 7-point SPD operator on the pressure DMDA, solved with KSP.
+// Default: CG with PCMG (Galerkin coarse operators, Q0 interpolation on the cell DMDA), levels chosen
+// from the grid's divisibility; everything can be overridden with PETSc options (-ksp_type, -pc_type).
+#pragma once
+#include <petscksp.h>
+
+#include "cfddem/grid/grid.hpp"
+
+namespace cfddem::gas {
+
+class PressureSolver {
+ public:
+  // Collective. singular: the operator has the constants as null space (incompressible, no outlet).
+  PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool singular);
+  ~PressureSolver();
+  PressureSolver(const PressureSolver&) = delete;
+  PressureSolver& operator=(const PressureSolver&) = delete;
+
+  Mat matrix() const { return A_; }
+  Vec rhs() const { return b_; }
+  Vec solution() const { return x_; }
+  // Collective: assemble A (values already set with MatSetValuesStencil) and solve A x = b.
+  // Returns the iteration count; throws on divergence.
+  Int solve();
+  Int levels() const { return levels_; }
+  Real last_solve_seconds() const { return last_seconds_; }
+
+ private:
+  const grid::Grid& g_;
+  Mat A_ = nullptr;
+  Vec b_ = nullptr, x_ = nullptr;
+  KSP ksp_ = nullptr;
+  MatNullSpace nullspace_ = nullptr;
+  Int levels_ = 1;
+  Real last_seconds_ = 0;
+};
+
+}  // namespace cfddem::gas

@@ -1,0 +1,97 @@
+// The grid: a uniform 3-D PETSc DMDA of cells over the box. Its boxes are the ranks' domains for every
+// phase. Scalars live at cell centres (da). Velocities are staggered (MAC): component d of face i is the
+// face between cells i-1 and i in direction d. They live on a face DMDA (fda) one point longer in each
+// non-periodic direction, with the same ownership starts, so the high boundary face is owned by the last
+// rank and exchanged like any other value; slots outside the box are filled by the boundary conditions.
+#pragma once
+#include <petscdmda.h>
+
+#include "cfddem/config/case.hpp"
+
+namespace cfddem::grid {
+
+// The owned index range of this rank, [lo, hi) per direction.
+struct IndexBox {
+  Int3 lo{0, 0, 0}, hi{0, 0, 0};
+  Int size(int d) const { return hi[d] - lo[d]; }
+  Int count() const { return size(0) * size(1) * size(2); }
+};
+
+class Grid {
+ public:
+  // Collective on comm.
+  Grid(MPI_Comm comm, const config::DomainConfig& dom, const config::GridConfig& g);
+  ~Grid();
+  Grid(const Grid&) = delete;
+  Grid& operator=(const Grid&) = delete;
+
+  MPI_Comm comm() const { return comm_; }
+  DM da() const { return da_; }      // fields: box stencil, width 2
+  DM pda() const { return pda_; }    // pressure operator: star stencil, width 1, same ownership, no coordinates
+  DM da3() const { return da3_; }    // 3 dof per cell (cell-centred vectors for output)
+  DM fda() const { return fda_; }    // face velocities, box stencil, width 2
+  // Faces of component c owned here and inside the box (boundary faces included).
+  IndexBox face_owned(int c) const;
+  const Int3& cells() const { return n_; }
+  const Vec3& h() const { return h_; }
+  const Vec3& origin() const { return origin_; }
+  const Vec3& size() const { return size_; }
+  bool periodic(int d) const { return periodic_[d]; }
+  const IndexBox& owned() const { return owned_; }
+  const IndexBox& ghosted() const { return ghosted_; }
+  Real cell_volume() const { return h_[0] * h_[1] * h_[2]; }
+  Real centre(int d, Int i) const { return origin_[d] + (i + 0.5) * h_[d]; }
+  Real face(int d, Int i) const { return origin_[d] + i * h_[d]; }
+  // Does this rank own cells on the low (side 0) or high (side 1) boundary of direction d?
+  bool on_boundary(int d, int side) const {
+    return !periodic_[d] && (side == 0 ? owned_.lo[d] == 0 : owned_.hi[d] == n_[d]);
+  }
+  long long global_cells() const { return static_cast<long long>(n_[0]) * n_[1] * n_[2]; }
+  // Rank that owns the cell containing x (for later particle ownership); -1 outside. Not collective.
+  int owner_of(const Vec3& x) const;
+
+ private:
+  MPI_Comm comm_;
+  DM da_ = nullptr, pda_ = nullptr, da3_ = nullptr, fda_ = nullptr;
+  Int3 n_{};
+  Vec3 h_{}, origin_{}, size_{};
+  bool periodic_[3]{};
+  IndexBox owned_, ghosted_;
+  std::vector<Int> ranges_[3];  // ownership ranges per direction (cells per rank)
+  Int3 procs_{};
+};
+
+// RAII access to a DMDA vector as a[k][j][i] in global indices (ghost slots included for local vectors).
+class Array3 {
+ public:
+  Array3(DM da, Vec v, bool read_only = false);
+  ~Array3();
+  Array3(const Array3&) = delete;
+  Array3& operator=(const Array3&) = delete;
+  PetscScalar& operator()(Int k, Int j, Int i) { return a_[k][j][i]; }
+  PetscScalar operator()(Int k, Int j, Int i) const { return a_[k][j][i]; }
+  // index with direction permutation: value at (i0, i1, i2) where ix is the x index etc.
+  PetscScalar& at(const Int3& c) { return a_[c[2]][c[1]][c[0]]; }
+  PetscScalar at(const Int3& c) const { return a_[c[2]][c[1]][c[0]]; }
+
+ private:
+  DM da_;
+  Vec v_;
+  bool ro_;
+  PetscScalar*** a_ = nullptr;
+};
+
+// A field: one global vector and its ghosted local copy.
+struct Field {
+  Vec g = nullptr;  // global (owned values)
+  Vec l = nullptr;  // local (owned + ghosts)
+  void create(DM da, const char* name);
+  void destroy();
+  // Collective: refresh ghosts from owners.
+  void update_ghosts(DM da);
+  // Copy local owned values back into the global vector (not collective).
+  void local_to_global(DM da);
+  bool allocated() const { return g != nullptr; }
+};
+
+}  // namespace cfddem::grid

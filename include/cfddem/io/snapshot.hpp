@@ -1,0 +1,37 @@
+// Snapshots: one parallel HDF5 file per output time (through PETSc's HDF5 viewer, natural ordering) and
+// one XDMF file listing them all, which ParaView opens as a time series. Each file is written under a
+// temporary name and renamed into place, so a crash never leaves a corrupt file in place of a good one.
+// The layout is documented in docs/output.md.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "cfddem/gas/gas_solver.hpp"
+
+namespace cfddem::io {
+
+class SnapshotWriter {
+ public:
+  // Collective. Creates the directory.
+  SnapshotWriter(gas::GasSolver& gas, const std::string& directory);
+  ~SnapshotWriter();
+  // Collective: writes fields_<index>.h5 and rewrites fields.xdmf.
+  void write(Real t, Int step);
+  const std::string& xdmf_path() const { return xdmf_; }
+  const std::vector<std::string>& files() const { return files_; }
+
+ private:
+  void write_xdmf() const;
+  gas::GasSolver& gas_;
+  std::string dir_, xdmf_;
+  std::vector<std::string> files_;
+  std::vector<Real> times_;
+  Vec vel_ = nullptr;
+};
+
+// Rank 0 renames tmp to final after everyone has finished writing (collective).
+void commit_file(MPI_Comm comm, const std::string& tmp, const std::string& final_path);
+// Creates a directory (and parents) on rank 0 and waits for it (collective). Throws on failure.
+void make_directory(MPI_Comm comm, const std::string& dir);
+
+}  // namespace cfddem::io

@@ -1,0 +1,218 @@
+// The one declaration of every case key. docs/case-format.md is generated from it (cfddem --schema).
+#include "cfddem/config/case.hpp"
+
+#include <fstream>
+#include <sstream>
+
+namespace cfddem::config {
+
+const char* const kFaceNames[6] = {"x_min", "x_max", "y_min", "y_max", "z_min", "z_max"};
+
+namespace {
+
+void declare_box(Section& s, Box& b, const std::string& what) {
+  s.vec3("min", b.lo).required().unit("m").help("lower corner of the " + what);
+  s.vec3("max", b.hi).required().unit("m").help("upper corner of the " + what);
+  s.check([&b](const Checker& c) {
+    for (int d = 0; d < 3; ++d) c.require(b.hi[d] > b.lo[d], "max", "each component of max must exceed min");
+  });
+}
+
+void declare_law(Section& s, PropertyLaw& p, Real value, Real S, const char* unit, const char* what) {
+  s.choice("model", p.model, {{"constant", PropertyModel::Constant}, {"sutherland", PropertyModel::Sutherland}})
+      .def(PropertyModel::Constant)
+      .help(std::string(what) + ": constant, or Sutherland's law value (T/T_ref)^1.5 (T_ref + S)/(T + S)");
+  s.real("value", p.value).def(value).gt(0).unit(unit).help(std::string(what) + " (at T_ref for Sutherland)");
+  s.real("T_ref", p.T_ref).def(273.15).gt(0).unit("K").help("reference temperature of Sutherland's law");
+  s.real("S", p.S).def(S).ge(0).unit("K").help("Sutherland constant");
+}
+
+void declare_patch(Section& s, Patch& p) {
+  s.key("min", p.lo).required().unit("m").help("lower corner in the face's tangential coordinates (x face: y, z; y face: z, x; z face: x, y)");
+  s.key("max", p.hi).required().unit("m").help("upper corner in the face's tangential coordinates");
+  s.real("mass_flux", p.mass_flux).def(-1).unit("kg/(m^2 s)").help("superficial mass flux into the domain; < 0: use velocity");
+  s.real("velocity", p.velocity).def(0).unit("m/s").help("superficial normal velocity into the domain (when mass_flux < 0)");
+  s.real("temperature", p.temperature).def(300).gt(0).unit("K").help("temperature of the injected gas");
+  s.real("start", p.start).def(0).ge(0).unit("s").help("time the patch switches on");
+  s.real("end", p.end).def(1e30).ge(0).unit("s").help("time the patch switches off");
+  s.check([&p](const Checker& c) {
+    c.require(p.hi[0] > p.lo[0] && p.hi[1] > p.lo[1], "max", "each component of max must exceed min");
+    c.require(p.end > p.start, "end", "end must be later than start");
+  });
+}
+
+void declare_face(Section& s, FaceConfig& f) {
+  s.choice("type", f.kind, {{"wall", FaceKind::Wall}, {"inlet", FaceKind::Inlet}, {"outlet", FaceKind::Outlet},
+                            {"periodic", FaceKind::Periodic}})
+      .def(FaceKind::Wall)
+      .help("what the face is (patches may put inlets on a wall or an inlet face)");
+  s.choice("slip", f.slip, {{"no_slip", Slip::NoSlip}, {"free_slip", Slip::FreeSlip}})
+      .def(Slip::NoSlip)
+      .help("wall: tangential velocity condition");
+  s.choice("thermal", f.thermal, {{"adiabatic", Thermal::Adiabatic}, {"temperature", Thermal::Temperature}})
+      .def(Thermal::Adiabatic)
+      .help("wall: zero heat flux, or fixed temperature");
+  s.real("temperature", f.temperature).def(300).gt(0).unit("K")
+      .help("wall temperature (thermal: temperature), inlet gas temperature, or outlet backflow temperature");
+  s.real("velocity", f.velocity).def(0).unit("m/s").help("inlet: superficial normal velocity into the domain");
+  s.real("mass_flux", f.mass_flux).def(-1).unit("kg/(m^2 s)").help("inlet: superficial mass flux into the domain; < 0: use velocity");
+  s.real("pressure", f.pressure).def(101325).gt(0).unit("Pa").help("outlet: pressure at the face");
+  s.list<Patch>("patches", f.patches, declare_patch, "inlet patches on this face (a nozzle), each timed");
+  s.check([&f](const Checker& c) {
+    c.require(f.patches.empty() || f.kind == FaceKind::Wall || f.kind == FaceKind::Inlet, "patches",
+              "patches are allowed on wall and inlet faces only");
+  });
+}
+
+}  // namespace
+
+void declare(Section& s, CaseConfig& cfg) {
+  s.text("title", cfg.title).def("").help("a name for the case, printed in the output");
+  s.vec3("gravity", cfg.gravity).def({0, 0, -9.81}).unit("m/s^2").help("gravitational acceleration");
+
+  Section& dom = s.section("domain", "the box the grid covers");
+  dom.vec3("origin", cfg.domain.origin).def({0, 0, 0}).unit("m").help("lower corner of the box");
+  dom.vec3("size", cfg.domain.size).required().gt(0).unit("m").help("edge lengths of the box");
+
+  Section& grid = s.section("grid", "the PETSc DMDA: uniform cells (one cell across a direction is allowed)");
+  grid.key("cells", cfg.grid.cells).required().ge(1).le(1 << 20).help("cells per direction");
+
+  Section& gas = s.section("gas", "gas-phase model and properties");
+  gas.choice("model", cfg.gas.model, {{"compressible", GasModel::Compressible}, {"incompressible", GasModel::Incompressible}})
+      .def(GasModel::Compressible)
+      .help("compressible: ideal gas rho = p M / (R T); incompressible: constant density");
+  gas.flag("energy", cfg.gas.energy).def(true).help("solve the energy equation (eq. 3); false allocates nothing for it");
+  gas.real("molar_mass", cfg.gas.molar_mass).def(0.028964).gt(0).unit("kg/mol").help("molar mass (ideal gas law)");
+  gas.real("density", cfg.gas.density).def(1.2).gt(0).unit("kg/m^3").help("density of the incompressible gas");
+  gas.real("cp", cfg.gas.cp).def(1005).gt(0).unit("J/(kg K)").help("specific heat at constant pressure");
+  declare_law(gas.section("viscosity", "dynamic viscosity law"), cfg.gas.viscosity, 1.8e-5, 110.4, "Pa s", "dynamic viscosity");
+  declare_law(gas.section("conductivity", "thermal conductivity law"), cfg.gas.conductivity, 0.026, 194, "W/(m K)", "thermal conductivity");
+  gas.real("heat_source", cfg.gas.heat_source).def(0).unit("W/m^3").help("uniform volumetric heating of the gas");
+
+  Section& ini = s.section("initial", "initial state of the gas");
+  ini.real("pressure", cfg.initial.pressure).def(101325).gt(0).unit("Pa").help("initial pressure");
+  ini.real("temperature", cfg.initial.temperature).def(300).gt(0).unit("K").help("initial temperature");
+  ini.vec3("velocity", cfg.initial.velocity).def({0, 0, 0}).unit("m/s").help("initial superficial velocity");
+  ini.list<Region>("regions", cfg.initial.regions, [](Section& r, Region& g) {
+    declare_box(r, g.box, "region");
+    r.real("temperature", g.temperature).def(-1).unit("K").help("temperature in the region; < 0: keep the initial one");
+  }, "boxes (cell centres inside) with their own initial temperature");
+
+  s.list<PorousZone>("porous", cfg.porous, [](Section& z, PorousZone& p) {
+    declare_box(z, p.box, "zone");
+    z.real("eps", p.eps).def(0.4).gt(0).le(1).help("prescribed gas fraction");
+    z.real("d_p", p.d_p).def(1e-3).gt(0).unit("m").help("diameter of the spheres of the fixed bed");
+    z.choice("drag", p.drag, {{"ergun", PorousDrag::Ergun}, {"none", PorousDrag::None}}).def(PorousDrag::Ergun)
+        .help("resistance law: Ergun (beta = 150 eps_p^2 mu/(eps d^2) + 1.75 eps_p rho |u|/d)");
+  }, "zones of prescribed gas fraction with a fixed-bed resistance");
+
+  Section& bnd = s.section("boundaries", "the six faces of the box");
+  for (int f = 0; f < 6; ++f) declare_face(bnd.section(kFaceNames[f], "the face at " + std::string(kFaceNames[f])), cfg.boundaries.faces[f]);
+  bnd.check([&cfg](const Checker& c) {
+    for (int d = 0; d < 3; ++d) {
+      bool lo = cfg.boundaries.faces[2 * d].kind == FaceKind::Periodic;
+      bool hi = cfg.boundaries.faces[2 * d + 1].kind == FaceKind::Periodic;
+      c.require(lo == hi, kFaceNames[2 * d], "periodic faces come in pairs: set both " +
+                std::string(kFaceNames[2 * d]) + " and " + kFaceNames[2 * d + 1] + " to periodic");
+    }
+  });
+
+  Section& time = s.section("time", "time stepping");
+  time.real("end", cfg.time.end).required().gt(0).unit("s").help("simulated end time");
+  time.real("dt", cfg.time.dt).def(0).ge(0).unit("s").help("fixed time step; 0: from the CFL and diffusion limits");
+  time.real("cfl", cfg.time.cfl).def(0.5).gt(0).le(1).help("Courant number for the time step");
+  time.real("dt_max", cfg.time.dt_max).def(1e-3).gt(0).unit("s").help("largest time step");
+  time.real("dt_min", cfg.time.dt_min).def(1e-12).gt(0).unit("s").help("a step below this stops the run as broken down");
+
+  Section& sol = s.section("solver", "pressure correction and discretisation");
+  sol.real("pressure_rtol", cfg.solver.pressure_rtol).def(1e-8).gt(0).lt(1).help("KSP relative tolerance of the pressure solve");
+  sol.real("pressure_atol", cfg.solver.pressure_atol).def(1e-14).ge(0).help("KSP absolute tolerance of the pressure solve");
+  sol.real("mass_tol", cfg.solver.mass_tol).def(1e-10).gt(0).help("outer iterations stop when max |continuity residual| dt/(eps rho) is below this");
+  sol.integer("max_outer", cfg.solver.max_outer).def(20).ge(1).le(1000).help("most pressure-correction iterations per step");
+  sol.choice("advection", cfg.solver.advection, {{"tvd", Advection::Tvd}, {"upwind", Advection::Upwind}})
+      .def(Advection::Tvd).help("face values for advection: van Leer TVD or first-order upwind");
+
+  Section& out = s.section("output", "snapshots, monitors and progress");
+  out.text("directory", cfg.output.directory).def("out").help("where results go (created; relative to the working directory)");
+  out.real("interval", cfg.output.interval).def(0).ge(0).unit("s").help("snapshot interval; 0: initial and final state only");
+  out.real("monitor_interval", cfg.output.monitor_interval).def(0).ge(0).unit("s").help("monitor CSV interval; 0: every step");
+  out.real("progress_seconds", cfg.output.progress_seconds).def(5).ge(0).unit("s").help("wall time between progress lines");
+  out.list<PlaneDrop>("pressure_drops", cfg.output.pressure_drops, [](Section& p, PlaneDrop& d) {
+    p.text("name", d.name).required().help("column name in monitors.csv");
+    p.integer("axis", d.axis).def(2).ge(0).le(2).help("axis normal to the planes (0 x, 1 y, 2 z)");
+    p.real("a", d.a).required().unit("m").help("position of the first plane (p(a) - p(b) is reported)");
+    p.real("b", d.b).required().unit("m").help("position of the second plane");
+  }, "pressure differences between planes, written to monitors.csv");
+  out.list<Profile>("profiles", cfg.output.profiles, [](Section& p, Profile& q) {
+    p.text("field", q.field).required().help("p, rho, T, eps, u_x, u_y or u_z");
+    p.integer("axis", q.axis).def(2).ge(0).le(2).help("axis along which plane averages are taken");
+    p.check([&q](const Checker& c) {
+      static const char* ok[] = {"p", "rho", "T", "eps", "u_x", "u_y", "u_z"};
+      bool found = false;
+      for (auto* n : ok) found = found || q.field == n;
+      c.require(found, "field", "'" + q.field + "' is not a field; allowed: p, rho, T, eps, u_x, u_y, u_z");
+    });
+  }, "plane-average profiles, written to profile_<field>_<axis>.csv at each monitor time");
+
+  s.string_map("petsc", cfg.petsc, "PETSc options (without the leading '-'), e.g. ksp_monitor: \"\"; the command line wins");
+
+  s.check([&cfg](const Checker& c) {
+    if (cfg.gas.model == GasModel::Incompressible && cfg.gas.heat_source != 0)
+      c.fail("gas", "gas.heat_source needs the compressible model (an incompressible gas cannot expand)");
+  });
+}
+
+CaseConfig parse_case(const std::string& text, const std::string& file) {
+  CaseConfig cfg;
+  cfg.file = file;
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    std::ostringstream os;
+    os << file << ":" << e.mark.line + 1 << ":" << e.mark.column + 1 << ": YAML syntax error: " << e.msg;
+    throw InputError(os.str());
+  }
+  Section s;
+  declare(s, cfg);
+  if (!root.IsMap()) fail(Context{file, ""}, root, "", "a case file is a YAML map of sections (domain, grid, gas, ...)");
+  s.parse(root, Context{file, ""});
+  for (int d = 0; d < 3; ++d) cfg.grid.periodic[d] = cfg.boundaries.faces[2 * d].kind == FaceKind::Periodic;
+  return cfg;
+}
+
+CaseConfig read_case(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open the case file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_case(ss.str(), path);
+}
+
+std::string resolved_text(CaseConfig cfg) {
+  Section s;
+  declare(s, cfg);
+  std::ostringstream os;
+  os << "# " << cfg.file << ", fully resolved (defaults filled in, SI units)\n";
+  s.print(os, 0);
+  return os.str();
+}
+
+std::string schema_markdown() {
+  CaseConfig cfg;
+  Section s;
+  declare(s, cfg);
+  std::ostringstream os;
+  os << "# Case-file reference\n\n"
+     << "Generated from the schema in `src/config/case.cpp` by `cfddem --schema`; do not edit by hand "
+        "(a test checks that this file is current).\n\n"
+     << "A case is a YAML map. Every key below has a type, an SI unit, a default (or is required) and an "
+        "allowed range. An unknown key, a wrong type, a value out of range or a missing required key stops "
+        "the run before any work, with the file, line, key and what is allowed. `cfddem --check case.yaml` "
+        "prints the case fully resolved.\n\n"
+     << "| key | type | unit | default | allowed | meaning |\n|---|---|---|---|---|---|\n";
+  s.document(os, "");
+  return os.str();
+}
+
+}  // namespace cfddem::config

@@ -1,0 +1,1 @@
+#include "cfddem/gas/porous.hpp"

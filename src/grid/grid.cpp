@@ -1,0 +1,122 @@
+#include "cfddem/grid/grid.hpp"
+
+#include <algorithm>
+
+namespace cfddem::grid {
+
+Grid::Grid(MPI_Comm comm, const config::DomainConfig& dom, const config::GridConfig& g) : comm_(comm) {
+  for (int d = 0; d < 3; ++d) {
+    n_[d] = g.cells[d];
+    size_[d] = dom.size[d];
+    origin_[d] = dom.origin[d];
+    h_[d] = size_[d] / n_[d];
+    periodic_[d] = g.periodic[d];
+  }
+  auto bt = [&](int d) { return periodic_[d] ? DM_BOUNDARY_PERIODIC : DM_BOUNDARY_GHOSTED; };
+  CFD_PETSC(DMDACreate3d(comm, bt(0), bt(1), bt(2), DMDA_STENCIL_BOX, n_[0], n_[1], n_[2], PETSC_DECIDE,
+                         PETSC_DECIDE, PETSC_DECIDE, 1, 2, nullptr, nullptr, nullptr, &da_));
+  CFD_PETSC(DMSetUp(da_));
+  const PetscInt *lx, *ly, *lz;
+  CFD_PETSC(DMDAGetInfo(da_, nullptr, nullptr, nullptr, nullptr, &procs_[0], &procs_[1], &procs_[2], nullptr,
+                        nullptr, nullptr, nullptr, nullptr, nullptr));
+  CFD_PETSC(DMDAGetOwnershipRanges(da_, &lx, &ly, &lz));
+  ranges_[0].assign(lx, lx + procs_[0]);
+  ranges_[1].assign(ly, ly + procs_[1]);
+  ranges_[2].assign(lz, lz + procs_[2]);
+  // The pressure operator lives on a star-stencil DMDA with the same ownership and no coordinates (PCMG
+  // with Q0 coarsening aborts on DMDAs with coordinates in PETSc 3.18).
+  auto pb = [&](int d) { return periodic_[d] ? DM_BOUNDARY_PERIODIC : DM_BOUNDARY_NONE; };
+  CFD_PETSC(DMDACreate3d(comm, pb(0), pb(1), pb(2), DMDA_STENCIL_STAR, n_[0], n_[1], n_[2], procs_[0], procs_[1],
+                         procs_[2], 1, 1, lx, ly, lz, &pda_));
+  CFD_PETSC(DMSetOptionsPrefix(pda_, "p_"));
+  CFD_PETSC(DMDASetInterpolationType(pda_, DMDA_Q0));
+  CFD_PETSC(DMDASetRefinementFactor(pda_, n_[0] > 1 ? 2 : 1, n_[1] > 1 ? 2 : 1, n_[2] > 1 ? 2 : 1));
+  CFD_PETSC(DMSetFromOptions(pda_));  // copies the refinement factors into the coarsening factors
+  CFD_PETSC(DMSetUp(pda_));
+  CFD_PETSC(DMDACreateCompatibleDMDA(da_, 3, &da3_));
+  std::vector<Int> fl[3];
+  Int nf[3];
+  for (int d = 0; d < 3; ++d) {
+    fl[d] = ranges_[d];
+    nf[d] = n_[d] + (periodic_[d] ? 0 : 1);
+    if (!periodic_[d]) fl[d].back() += 1;
+  }
+  CFD_PETSC(DMDACreate3d(comm, bt(0), bt(1), bt(2), DMDA_STENCIL_BOX, nf[0], nf[1], nf[2], procs_[0], procs_[1],
+                         procs_[2], 1, 2, fl[0].data(), fl[1].data(), fl[2].data(), &fda_));
+  CFD_PETSC(DMSetUp(fda_));
+
+  PetscInt xs, ys, zs, xm, ym, zm;
+  CFD_PETSC(DMDAGetCorners(da_, &xs, &ys, &zs, &xm, &ym, &zm));
+  owned_.lo = {xs, ys, zs};
+  owned_.hi = {xs + xm, ys + ym, zs + zm};
+  CFD_PETSC(DMDAGetGhostCorners(da_, &xs, &ys, &zs, &xm, &ym, &zm));
+  ghosted_.lo = {xs, ys, zs};
+  ghosted_.hi = {xs + xm, ys + ym, zs + zm};
+}
+
+IndexBox Grid::face_owned(int c) const {
+  IndexBox b = owned_;
+  if (!periodic_[c] && b.hi[c] == n_[c]) b.hi[c] += 1;
+  return b;
+}
+
+Grid::~Grid() {
+  DMDestroy(&fda_);
+  DMDestroy(&da3_);
+  DMDestroy(&pda_);
+  DMDestroy(&da_);
+}
+
+int Grid::owner_of(const Vec3& x) const {
+  Int3 c{};
+  int rank_xyz[3];
+  for (int d = 0; d < 3; ++d) {
+    Real s = (x[d] - origin_[d]) / h_[d];
+    if (s < 0 || s > n_[d]) return -1;
+    c[d] = std::min<Int>(static_cast<Int>(s), n_[d] - 1);
+    Int acc = 0;
+    rank_xyz[d] = 0;
+    for (size_t r = 0; r < ranges_[d].size(); ++r) {
+      if (c[d] < acc + ranges_[d][r]) { rank_xyz[d] = static_cast<int>(r); break; }
+      acc += ranges_[d][r];
+    }
+  }
+  // DMDA numbers ranks x fastest.
+  return rank_xyz[0] + procs_[0] * (rank_xyz[1] + procs_[1] * rank_xyz[2]);
+}
+
+Array3::Array3(DM da, Vec v, bool read_only) : da_(da), v_(v), ro_(read_only) {
+  if (ro_)
+    CFD_PETSC(DMDAVecGetArrayRead(da_, v_, &a_));
+  else
+    CFD_PETSC(DMDAVecGetArray(da_, v_, &a_));
+}
+Array3::~Array3() {
+  if (ro_)
+    DMDAVecRestoreArrayRead(da_, v_, &a_);
+  else
+    DMDAVecRestoreArray(da_, v_, &a_);
+}
+
+void Field::create(DM da, const char* name) {
+  CFD_PETSC(DMCreateGlobalVector(da, &g));
+  CFD_PETSC(DMCreateLocalVector(da, &l));
+  CFD_PETSC(PetscObjectSetName(reinterpret_cast<PetscObject>(g), name));
+  CFD_PETSC(VecSet(g, 0.0));
+  CFD_PETSC(VecSet(l, 0.0));
+}
+void Field::destroy() {
+  VecDestroy(&g);
+  VecDestroy(&l);
+}
+void Field::update_ghosts(DM da) {
+  CFD_PETSC(DMGlobalToLocalBegin(da, g, INSERT_VALUES, l));
+  CFD_PETSC(DMGlobalToLocalEnd(da, g, INSERT_VALUES, l));
+}
+void Field::local_to_global(DM da) {
+  CFD_PETSC(DMLocalToGlobalBegin(da, l, INSERT_VALUES, g));
+  CFD_PETSC(DMLocalToGlobalEnd(da, l, INSERT_VALUES, g));
+}
+
+}  // namespace cfddem::grid
+

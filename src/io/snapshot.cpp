@@ -1,0 +1,109 @@
+#include "cfddem/io/snapshot.hpp"
+
+#include <petscviewerhdf5.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "cfddem/core/log.hpp"
+
+namespace cfddem::io {
+
+void make_directory(MPI_Comm comm, const std::string& dir) {
+  int rank = 0, ok = 1;
+  MPI_Comm_rank(comm, &rank);
+  std::string why;
+  if (rank == 0) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) { ok = 0; why = ec.message(); }
+  }
+  CFD_MPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm));
+  if (!ok) throw InputError("output.directory: cannot create '" + dir + "': " + why);
+}
+
+void commit_file(MPI_Comm comm, const std::string& tmp, const std::string& final_path) {
+  CFD_MPI(MPI_Barrier(comm));
+  int rank = 0, ok = 1;
+  MPI_Comm_rank(comm, &rank);
+  if (rank == 0) ok = std::rename(tmp.c_str(), final_path.c_str()) == 0;
+  CFD_MPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm));
+  if (!ok) throw Error("cannot rename " + tmp + " to " + final_path);
+}
+
+SnapshotWriter::SnapshotWriter(gas::GasSolver& gas, const std::string& directory)
+    : gas_(gas), dir_(directory), xdmf_(directory + "/fields.xdmf") {
+  make_directory(gas.grid().comm(), dir_);
+  CFD_PETSC(DMCreateGlobalVector(gas.grid().da3(), &vel_));
+  CFD_PETSC(PetscObjectSetName(reinterpret_cast<PetscObject>(vel_), "velocity"));
+}
+
+SnapshotWriter::~SnapshotWriter() { VecDestroy(&vel_); }
+
+void SnapshotWriter::write(Real t, Int step) {
+  const grid::Grid& g = gas_.grid();
+  const std::string name = format("fields_%06d.h5", static_cast<int>(files_.size()));
+  const std::string path = dir_ + "/" + name, tmp = path + ".tmp";
+  PetscViewer v;
+  CFD_PETSC(PetscViewerHDF5Open(g.comm(), tmp.c_str(), FILE_MODE_WRITE, &v));
+  auto put = [&](grid::Field& f) {
+    f.local_to_global(g.da());
+    CFD_PETSC(VecView(f.g, v));
+  };
+  put(gas_.p());
+  put(gas_.rho());
+  put(gas_.eps());
+  if (gas_.energy()) put(gas_.T());
+  gas_.cell_velocity(vel_);
+  CFD_PETSC(VecView(vel_, v));
+  double time = t;
+  PetscInt st = step;
+  CFD_PETSC(PetscViewerHDF5WriteAttribute(v, "/", "time", PETSC_DOUBLE, &time));
+  CFD_PETSC(PetscViewerHDF5WriteAttribute(v, "/", "step", PETSC_INT, &st));
+  CFD_PETSC(PetscViewerDestroy(&v));
+  commit_file(g.comm(), tmp, path);
+  files_.push_back(name);
+  times_.push_back(t);
+  write_xdmf();
+}
+
+void SnapshotWriter::write_xdmf() const {
+  const grid::Grid& g = gas_.grid();
+  int rank = 0;
+  MPI_Comm_rank(g.comm(), &rank);
+  const std::string tmp = xdmf_ + ".tmp";
+  if (rank == 0) {
+    const Int3& n = g.cells();
+    const Vec3 &o = g.origin(), &h = g.h();
+    const std::string cells = format("%d %d %d", static_cast<int>(n[2]), static_cast<int>(n[1]), static_cast<int>(n[0]));
+    std::ofstream x(tmp);
+    x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+      << "  <Grid Name=\"gas\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    for (size_t s = 0; s < files_.size(); ++s) {
+      x << "   <Grid Name=\"t" << s << "\" GridType=\"Uniform\">\n"
+        << "    <Time Value=\"" << format("%.10g", times_[s]) << "\"/>\n"
+        << "    <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\""
+        << format("%d %d %d", static_cast<int>(n[2] + 1), static_cast<int>(n[1] + 1), static_cast<int>(n[0] + 1)) << "\"/>\n"
+        << "    <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n"
+        << "     <DataItem Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">"
+        << format("%.10g %.10g %.10g", o[2], o[1], o[0]) << "</DataItem>\n"
+        << "     <DataItem Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">"
+        << format("%.10g %.10g %.10g", h[2], h[1], h[0]) << "</DataItem>\n"
+        << "    </Geometry>\n";
+      std::vector<std::string> scalars = {"p", "rho", "eps"};
+      if (gas_.energy()) scalars.push_back("T");
+      for (auto& f : scalars)
+        x << "    <Attribute Name=\"" << f << "\" AttributeType=\"Scalar\" Center=\"Cell\">\n"
+          << "     <DataItem Dimensions=\"" << cells << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">"
+          << files_[s] << ":/" << f << "</DataItem>\n    </Attribute>\n";
+      x << "    <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Cell\">\n"
+        << "     <DataItem Dimensions=\"" << cells << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">"
+        << files_[s] << ":/velocity</DataItem>\n    </Attribute>\n   </Grid>\n";
+    }
+    x << "  </Grid>\n </Domain>\n</Xdmf>\n";
+  }
+  commit_file(g.comm(), tmp, xdmf_);
+}
+
+}  // namespace cfddem::io
