@@ -1,0 +1,25 @@
+find_package(GTest REQUIRED)
+
+add_executable(cfddem_tests mpi_main.cpp unit/test_schema.cpp mpi/test_verification.cpp)
+target_link_libraries(cfddem_tests PRIVATE cfddem_app GTest::gtest)
+
+# Every MPI test binary runs at 1, 2 and 4 ranks (4 oversubscribes a 2-core machine).
+foreach(np 1 2 4)
+  add_test(NAME mpi_np${np}
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} --oversubscribe $<TARGET_FILE:cfddem_tests>)
+  set_tests_properties(mpi_np${np} PROPERTIES PROCESSORS ${np} TIMEOUT 1200
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
+endforeach()
+
+# The command line: bad input stops with the message, --check prints the resolved case, docs are current.
+add_test(NAME cli_bad_key COMMAND cfddem --check ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_key.yaml)
+set_tests_properties(cli_bad_key PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli_bad_key_message COMMAND sh -c "$<TARGET_FILE:cfddem> --check ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_key.yaml 2>&1 | grep -q \"bad_key.yaml:6:3: gas.viscosty: unknown key; did you mean 'gas.viscosity'\"")
+add_test(NAME cli_check_resolved COMMAND cfddem --check ${PROJECT_SOURCE_DIR}/cases/hot_jet/case.yaml)
+set_tests_properties(cli_check_resolved PROPERTIES PASS_REGULAR_EXPRESSION "cfl: 0.5")
+add_test(NAME docs_case_format_current
+         COMMAND sh -c "$<TARGET_FILE:cfddem> --schema | diff -u ${PROJECT_SOURCE_DIR}/docs/case-format.md -")
+add_test(NAME output_xdmf_readback
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_output.py $<TARGET_FILE:cfddem> ${CMAKE_CURRENT_BINARY_DIR}/xdmf_case)
+set_tests_properties(output_xdmf_readback PROPERTIES
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")

@@ -130,7 +130,9 @@ void declare(Section& s, CaseConfig& cfg) {
   sol.real("mass_tol", cfg.solver.mass_tol).def(1e-10).gt(0).help("outer iterations stop when max |continuity residual| dt/(eps rho) is below this");
   sol.integer("max_outer", cfg.solver.max_outer).def(20).ge(1).le(1000).help("most pressure-correction iterations per step");
   sol.choice("advection", cfg.solver.advection, {{"tvd", Advection::Tvd}, {"upwind", Advection::Upwind}})
-      .def(Advection::Tvd).help("face values for advection: van Leer TVD or first-order upwind");
+      .def(Advection::Tvd).help("face values for the advection of temperature: van Leer TVD or first-order upwind");
+  sol.choice("momentum_advection", cfg.solver.momentum_advection, {{"tvd", Advection::Tvd}, {"upwind", Advection::Upwind}})
+      .def(Advection::Upwind).help("face values for the advection of momentum: first-order upwind, or van Leer TVD (not yet robust for hot jets)");
 
   Section& out = s.section("output", "snapshots, monitors and progress");
   out.text("directory", cfg.output.directory).def("out").help("where results go (created; relative to the working directory)");

@@ -418,7 +418,7 @@ void GasSolver::solve_energy(Real dt) {
 // ---------------------------------------------------------------------------------------------------
 
 void GasSolver::momentum_predictor(Real dt) {
-  const bool tvd_on = cfg_.solver.advection == config::Advection::Tvd;
+  const bool tvd_on = cfg_.solver.momentum_advection == config::Advection::Tvd;
   const Int3& n = g_.cells();
   const Vec3& h = g_.h();
   Array3 rho(g_.da(), rho_.l, true), eps(g_.da(), eps_.l, true), p(g_.da(), p_.l, true);
@@ -509,8 +509,14 @@ void GasSolver::momentum_predictor(Real dt) {
           const Real rho_in = props_.density(p.at(cell), s.T);
           const Real Us = s.G >= 0 ? s.G / rho_in : s.U;
           un.at(x) = sign * Us / eps.at(cell);
-        } else {  // outlet: zero gradient, corrected by the pressure step
-          un.at(x) = un.at(shift(x, c, side == 0 ? 1 : -1));
+        } else {
+          // outlet: the face's momentum balance with the outlet pressure at the face (advection and
+          // viscous stress vanish for a zero normal gradient), so the correction keeps p = p_out there
+          const Real e = eps.at(cell), mf = e * rho.at(cell);
+          const Real grad = side == 1 ? (s.p - p.at(cell)) / (0.5 * h[c]) : (p.at(cell) - s.p) / (0.5 * h[c]);
+          Real Kf = K ? K->at(cell) : 0;
+          if (Kp) Kf += Kp->at(cell);
+          un.at(x) = (mf * uc.at(x) + dt * (-e * grad + mf * cfg_.gravity[c])) / (mf + dt * Kf);
         }
       });
     }

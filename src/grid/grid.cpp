@@ -114,8 +114,13 @@ void Field::update_ghosts(DM da) {
   CFD_PETSC(DMGlobalToLocalEnd(da, g, INSERT_VALUES, l));
 }
 void Field::local_to_global(DM da) {
-  CFD_PETSC(DMLocalToGlobalBegin(da, l, INSERT_VALUES, g));
-  CFD_PETSC(DMLocalToGlobalEnd(da, l, INSERT_VALUES, g));
+  // A plain copy of the owned block: DMLocalToGlobal with INSERT_VALUES refuses periodic DMDAs in 3.18.
+  PetscInt xs, ys, zs, xm, ym, zm;
+  CFD_PETSC(DMDAGetCorners(da, &xs, &ys, &zs, &xm, &ym, &zm));
+  Array3 src(da, l, true), dst(da, g);
+  for (PetscInt k = zs; k < zs + zm; ++k)
+    for (PetscInt j = ys; j < ys + ym; ++j)
+      for (PetscInt i = xs; i < xs + xm; ++i) dst(k, j, i) = src(k, j, i);
 }
 
 }  // namespace cfddem::grid

@@ -120,7 +120,8 @@ struct SolverConfig {
   Real pressure_atol = 1e-14;  // KSP absolute tolerance (on the scaled residual)
   Real mass_tol = 1e-10;       // outer-iteration tolerance: max |mass residual| dt / (eps rho) [-]
   Int max_outer = 20;
-  Advection advection = Advection::Tvd;
+  Advection advection = Advection::Tvd;           // scalars (temperature)
+  Advection momentum_advection = Advection::Upwind;  // velocities
 };
 
 struct PlaneDrop {  // pressure difference p(a) - p(b) between two planes normal to axis
