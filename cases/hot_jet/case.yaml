@@ -24,7 +24,7 @@ boundaries:
       - {min: [0.098, 0.0], max: [0.112, 0.015], mass_flux: 17.55, temperature: 700, start: 0, end: 0.18}
   z_max: {type: outlet, pressure: 101325, temperature: 300}
 time:
-  end: 0.3
+  end: 0.25
   cfl: 0.5
   dt_max: 1.0e-3
 output:
