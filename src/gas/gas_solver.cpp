@@ -643,7 +643,7 @@ StepInfo GasSolver::pressure_correction(Real dt) {
     info.mass_residual = continuity_residual(dt, true);
     if (info.mass_residual < cfg_.solver.mass_tol) return info;
     assemble_pressure(dt);
-    info.ksp_its += psolve_->solve();
+    info.ksp_its += psolve_->solve(it > 0);
     info.pressure_seconds += psolve_->last_solve_seconds();
     correct(dt);
     info.outer = it + 1;

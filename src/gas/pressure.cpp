@@ -49,6 +49,7 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
     CFD_PETSC(PCSetType(pc, PCMG));
     CFD_PETSC(PCMGSetLevels(pc, levels_, nullptr));
     CFD_PETSC(PCMGSetGalerkin(pc, PC_MG_GALERKIN_BOTH));
+    CFD_PETSC(PCMGSetType(pc, PC_MG_FULL));  // measured: fewer iterations and less time than V-cycles
   } else {
     CFD_PETSC(PCSetType(pc, PCGAMG));
   }
@@ -67,13 +68,14 @@ PressureSolver::~PressureSolver() {
   MatDestroy(&A_);
 }
 
-Int PressureSolver::solve() {
+Int PressureSolver::solve(bool reuse_pc) {
   const double t0 = wall_time();
   CFD_PETSC(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY));
   CFD_PETSC(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY));
   if (nullspace_) CFD_PETSC(MatNullSpaceRemove(nullspace_, b_));
   CFD_PETSC(KSPSetOperators(ksp_, A_, A_));
-  if (nullspace_) {
+  CFD_PETSC(KSPSetReusePreconditioner(ksp_, reuse_pc ? PETSC_TRUE : PETSC_FALSE));
+  if (nullspace_ && !reuse_pc) {
     // The Galerkin coarse operator is singular too: solve it in the least-squares sense.
     CFD_PETSC(KSPSetUp(ksp_));
     PC pc;

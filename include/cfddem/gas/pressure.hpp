@@ -19,9 +19,10 @@ class PressureSolver {
   Mat matrix() const { return A_; }
   Vec rhs() const { return b_; }
   Vec solution() const { return x_; }
-  // Collective: assemble A (values already set with MatSetValuesStencil) and solve A x = b.
+  // Collective: assemble A (values already set with MatSetValuesStencil) and solve A x = b. With
+  // reuse_pc the preconditioner of the previous solve is kept (outer iterations change A only a little).
   // Returns the iteration count; throws on divergence.
-  Int solve();
+  Int solve(bool reuse_pc = false);
   Int levels() const { return levels_; }
   Real last_solve_seconds() const { return last_seconds_; }
 
