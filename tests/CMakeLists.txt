@@ -1,6 +1,6 @@
 find_package(GTest REQUIRED)
 
-add_executable(cfddem_tests mpi_main.cpp unit/test_schema.cpp mpi/test_verification.cpp)
+add_executable(cfddem_tests mpi_main.cpp unit/test_schema.cpp unit/test_models.cpp mpi/test_verification.cpp)
 target_link_libraries(cfddem_tests PRIVATE cfddem_app GTest::gtest)
 
 # Every MPI test binary runs at 1, 2 and 4 ranks (4 oversubscribes a 2-core machine).
@@ -23,3 +23,12 @@ add_test(NAME output_xdmf_readback
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_output.py $<TARGET_FILE:cfddem> ${CMAKE_CURRENT_BINARY_DIR}/xdmf_case)
 set_tests_properties(output_xdmf_readback PROPERTIES
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
+
+# PETSc options reach PETSc from the case's petsc: section and from the command line.
+set(_mpi_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
+add_test(NAME cli_petsc_section COMMAND ${MPIEXEC_EXECUTABLE} -np 2 --oversubscribe $<TARGET_FILE:cfddem> ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.yaml)
+set_tests_properties(cli_petsc_section PROPERTIES PASS_REGULAR_EXPRESSION "Linear solve converged due to" ENVIRONMENT "${_mpi_env}"
+                     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_test(NAME cli_log_view COMMAND ${MPIEXEC_EXECUTABLE} -np 2 --oversubscribe $<TARGET_FILE:cfddem> ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.yaml -log_view)
+set_tests_properties(cli_log_view PROPERTIES PASS_REGULAR_EXPRESSION "Performance Summary" ENVIRONMENT "${_mpi_env}"
+                     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

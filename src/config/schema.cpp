@@ -35,7 +35,7 @@ void Entry::document(std::ostream& os, const std::string& prefix) const {
 
 // ---- sections ----
 
-Section& Section::section(const std::string& name, const std::string& help, bool) {
+Section& Section::section(const std::string& name, const std::string& help) {
   auto e = std::make_unique<SectionEntry>(name, help);
   Section& s = e->section();
   entries_.push_back(std::move(e));

@@ -49,7 +49,8 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
     CFD_PETSC(PCSetType(pc, PCMG));
     CFD_PETSC(PCMGSetLevels(pc, levels_, nullptr));
     CFD_PETSC(PCMGSetGalerkin(pc, PC_MG_GALERKIN_BOTH));
-    CFD_PETSC(PCMGSetType(pc, PC_MG_FULL));  // measured: fewer iterations and less time than V-cycles
+    // V-cycles: symmetric, as CG needs (full MG took fewer iterations on one rank but is not symmetric
+    // and made CG stall on two)
   } else {
     CFD_PETSC(PCSetType(pc, PCGAMG));
   }

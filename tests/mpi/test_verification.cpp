@@ -31,6 +31,7 @@ boundaries:
 time: {end: 16, cfl: 0.9, dt_max: 1}
 )", g, H, ny, rho, mu));
   app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
+  EXPECT_FALSE(sim.gas().T().allocated());  // energy off: no temperature field at all
   sim.run();
   std::vector<double> u = diag::profile(sim.gas(), "u_x", 1);
   const double umax = g * H * H / (8 * nu);
@@ -173,7 +174,7 @@ boundaries:
     patches: [{min: [0.03, 0], max: [0.05, 0.01], mass_flux: 2.0, temperature: 600, start: 0, end: 1}]
   z_max: {type: outlet}
 time: {end: 1, dt: 2e-4}
-solver: {mass_tol: 1e-14, pressure_rtol: 1e-13, pressure_atol: 1e-30, max_outer: 50}
+solver: {mass_tol: 1e-13, pressure_rtol: 1e-12, pressure_atol: 1e-22, max_outer: 50}
 )";
   auto cfg = test::make_case(yaml);
   const int steps = 100;

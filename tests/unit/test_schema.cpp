@@ -51,7 +51,7 @@ TEST(Schema, WrongType) {
 
 TEST(Schema, OutOfRange) {
   std::string e = error_of(std::string(kGood) + "time:\n  end: 1\n  cfl: 2\n");
-  // time given twice is caught first by YAML? No: a duplicate top-level key is our error.
+  // a section given twice is an error
   EXPECT_FALSE(e.empty());
   e = error_of("domain: {size: [1, 1, 1]}\ngrid: {cells: [4, 4, 4]}\ntime:\n  end: 1\n  cfl: 2\n");
   EXPECT_NE(e.find("case.yaml:5:"), std::string::npos) << e;

@@ -90,7 +90,7 @@ class Section {
   ChoiceKey<E>& choice(const std::string& name, E& dst, std::vector<std::pair<std::string, E>> choices);
 
   // A nested map; declare its keys on the returned section.
-  Section& section(const std::string& name, const std::string& help, bool optional_present = true);
+  Section& section(const std::string& name, const std::string& help);
   // A list of maps, each declared by `declare` on a fresh element.
   template <class E>
   void list(const std::string& name, std::vector<E>& dst, std::function<void(Section&, E&)> declare,
@@ -288,7 +288,6 @@ class ListEntry : public Entry {
       declare_(s, dst_[i]);
       s.parse(n[i], Context{ctx.file, ctx.key_path(name_) + "[" + std::to_string(i) + "]"});
     }
-    marks_.clear();
   }
   void set_default(const Context&, const YAML::Node&) override { dst_.clear(); }
   void print(std::ostream& os, int indent) const override {
@@ -315,7 +314,6 @@ class ListEntry : public Entry {
  private:
   std::vector<E>& dst_;
   std::function<void(Section&, E&)> declare_;
-  std::vector<int> marks_;
 };
 
 template <class T>
