@@ -266,18 +266,23 @@ void GasSolver::initialize() {
     }
   }
   refresh_velocity();
-  {
-    Array3 rho(g_.da(), rho_.l), p(g_.da(), p_.l, true);
-    Array3 m(g_.da(), m_old_.l), eps(g_.da(), eps_.l, true);
-    std::unique_ptr<Array3> T;
-    if (energy_) T = std::make_unique<Array3>(g_.da(), T_.l, true);
-    for_box(g_.ghosted(), [&](const Int3& c) {
-      const Real t = T ? T->at(c) : T0_;
-      rho.at(c) = props_.density(p.at(c), t);
-      m.at(c) = eps.at(c) * rho.at(c);
-    });
-  }
+  update_density();
+  store_old_mass();
   compute_mass_fluxes();
+}
+
+// Equation of state on the whole local array (its inputs, p and T, are current there).
+void GasSolver::update_density() {
+  Array3 rho(g_.da(), rho_.l), p(g_.da(), p_.l, true);
+  std::unique_ptr<Array3> T;
+  if (energy_) T = std::make_unique<Array3>(g_.da(), T_.l, true);
+  for_box(g_.ghosted(), [&](const Int3& c) { rho.at(c) = props_.density(p.at(c), T ? T->at(c) : T0_); });
+}
+
+// eps rho of the completed step, the old mass of the next step's continuity residual.
+void GasSolver::store_old_mass() {
+  Array3 m(g_.da(), m_old_.l), rho(g_.da(), rho_.l, true), eps(g_.da(), eps_.l, true);
+  for_box(g_.ghosted(), [&](const Int3& c) { m.at(c) = eps.at(c) * rho.at(c); });
 }
 
 void GasSolver::update_properties() {
@@ -629,11 +634,7 @@ void GasSolver::correct(Real dt) {
   p_.local_to_global(g_.da());
   p_.update_ghosts(g_.da());
   fill_scalar_ghosts(p_, false);
-  // equation of state on the whole local array (its inputs are current there)
-  Array3 rho(g_.da(), rho_.l), p(g_.da(), p_.l, true);
-  std::unique_ptr<Array3> T;
-  if (energy_) T = std::make_unique<Array3>(g_.da(), T_.l, true);
-  for_box(g_.ghosted(), [&](const Int3& c) { rho.at(c) = props_.density(p.at(c), T ? T->at(c) : T0_); });
+  update_density();
 }
 
 StepInfo GasSolver::pressure_correction(Real dt) {
@@ -708,17 +709,9 @@ StepInfo GasSolver::step(Real t, Real dt) {
   }
   momentum_predictor(dt);
   refresh_velocity();
-  {  // density at the new temperature and the old pressure starts the outer iterations
-    Array3 rho(g_.da(), rho_.l), p(g_.da(), p_.l, true);
-    std::unique_ptr<Array3> T;
-    if (energy_) T = std::make_unique<Array3>(g_.da(), T_.l, true);
-    for_box(g_.ghosted(), [&](const Int3& c) { rho.at(c) = props_.density(p.at(c), T ? T->at(c) : T0_); });
-  }
+  update_density();  // the new temperature at the old pressure starts the outer iterations
   StepInfo info = pressure_correction(dt);
-  {
-    Array3 m(g_.da(), m_old_.l), rho(g_.da(), rho_.l, true), eps(g_.da(), eps_.l, true);
-    for_box(g_.ghosted(), [&](const Int3& c) { m.at(c) = eps.at(c) * rho.at(c); });
-  }
+  store_old_mass();
   ++steps_;
   check_state(t + dt);
   return info;

@@ -82,6 +82,8 @@ class GasSolver {
   void fill_velocity_ghosts();
   void fill_scalar_ghosts(grid::Field& fld, bool temperature);
   void update_properties();
+  void update_density();
+  void store_old_mass();
   void update_porous_drag();
   void solve_energy(Real dt);
   void momentum_predictor(Real dt);
