@@ -1,5 +1,8 @@
 #include "cfddem/gas/pressure.hpp"
 
+#include <algorithm>
+#include <vector>
+
 #include "cfddem/core/log.hpp"
 
 namespace cfddem::gas {
@@ -27,6 +30,114 @@ Int mg_levels(const grid::Grid& g) {
   }
   return levels;
 }
+
+// Global PETSc index of cell c on a DMDA whose rank boxes are given by the ownership ranges.
+struct DmdaIndexer {
+  std::vector<PetscInt> start[3], size[3];
+  std::vector<PetscInt> offset;  // first global index of each rank's box
+  PetscInt procs[3];
+  explicit DmdaIndexer(DM dm) {
+    CFD_PETSC(DMDAGetInfo(dm, nullptr, nullptr, nullptr, nullptr, &procs[0], &procs[1], &procs[2], nullptr,
+                          nullptr, nullptr, nullptr, nullptr, nullptr));
+    const PetscInt* l[3];
+    CFD_PETSC(DMDAGetOwnershipRanges(dm, &l[0], &l[1], &l[2]));
+    for (int d = 0; d < 3; ++d) {
+      PetscInt s = 0;
+      for (PetscInt r = 0; r < procs[d]; ++r) {
+        start[d].push_back(s);
+        size[d].push_back(l[d][r]);
+        s += l[d][r];
+      }
+    }
+    PetscInt o = 0;
+    for (PetscInt rz = 0; rz < procs[2]; ++rz)
+      for (PetscInt ry = 0; ry < procs[1]; ++ry)
+        for (PetscInt rx = 0; rx < procs[0]; ++rx) {
+          offset.push_back(o);
+          o += size[0][rx] * size[1][ry] * size[2][rz];
+        }
+  }
+  PetscInt operator()(const Int3& c) const {
+    PetscInt r[3];
+    for (int d = 0; d < 3; ++d) {
+      r[d] = static_cast<PetscInt>(std::upper_bound(start[d].begin(), start[d].end(), c[d]) - start[d].begin()) - 1;
+    }
+    const PetscInt box = r[0] + procs[0] * (r[1] + procs[1] * r[2]);
+    return offset[box] + ((c[2] - start[2][r[2]]) * size[1][r[1]] + (c[1] - start[1][r[1]])) * size[0][r[0]] +
+           (c[0] - start[0][r[0]]);
+  }
+};
+
+// Cell-centred trilinear prolongation from coarse DMDA dc to fine DMDA df (each direction refined by 2 or
+// not at all). A fine cell takes 3/4 of its parent and 1/4 of the parent's neighbour on its side, per
+// direction; at a non-periodic boundary it takes its parent alone. With restriction P^T and Galerkin coarse
+// operators this is h-independent for the cell-centred Laplacian, which Q0 (piecewise constant) is not.
+Mat cell_centred_prolongation(DM dc, DM df) {
+  PetscInt nc[3], nf[3];
+  DMBoundaryType bt[3];
+  CFD_PETSC(DMDAGetInfo(dc, nullptr, &nc[0], &nc[1], &nc[2], nullptr, nullptr, nullptr, nullptr, nullptr,
+                        nullptr, nullptr, nullptr, nullptr));
+  CFD_PETSC(DMDAGetInfo(df, nullptr, &nf[0], &nf[1], &nf[2], nullptr, nullptr, nullptr, nullptr, nullptr, &bt[0],
+                        &bt[1], &bt[2], nullptr));
+  for (int d = 0; d < 3; ++d)
+    if (nf[d] != nc[d] && nf[d] != 2 * nc[d])
+      throw Error(format("pressure multigrid: level sizes %d and %d are not a factor 2 apart",
+                         static_cast<int>(nf[d]), static_cast<int>(nc[d])));
+  const DmdaIndexer coarse(dc), fine(df);
+  PetscInt xs, ys, zs, xm, ym, zm, ml, mc;
+  CFD_PETSC(DMDAGetCorners(df, &xs, &ys, &zs, &xm, &ym, &zm));
+  ml = xm * ym * zm;
+  {
+    PetscInt cx, cy, cz;
+    CFD_PETSC(DMDAGetCorners(dc, nullptr, nullptr, nullptr, &cx, &cy, &cz));
+    mc = cx * cy * cz;
+  }
+  Mat P;
+  CFD_PETSC(MatCreateAIJ(PetscObjectComm(reinterpret_cast<PetscObject>(df)), ml, mc, PETSC_DETERMINE,
+                         PETSC_DETERMINE, 8, nullptr, 8, nullptr, &P));
+  // 1-D stencil: up to two coarse indices and weights for fine index i in direction d.
+  auto stencil = [&](int d, PetscInt i, PetscInt idx[2], PetscScalar w[2]) -> int {
+    if (nf[d] == nc[d]) {
+      idx[0] = i;
+      w[0] = 1;
+      return 1;
+    }
+    const PetscInt I = i / 2, J = I + (i % 2 == 0 ? -1 : 1);
+    idx[0] = I;
+    if (J >= 0 && J < nc[d]) {
+      idx[1] = J;
+    } else if (bt[d] == DM_BOUNDARY_PERIODIC) {
+      idx[1] = (J + nc[d]) % nc[d];
+    } else {
+      w[0] = 1;
+      return 1;
+    }
+    w[0] = 0.75;
+    w[1] = 0.25;
+    return 2;
+  };
+  for (PetscInt k = zs; k < zs + zm; ++k)
+    for (PetscInt j = ys; j < ys + ym; ++j)
+      for (PetscInt i = xs; i < xs + xm; ++i) {
+        PetscInt ix[2], iy[2], iz[2];
+        PetscScalar wx[2], wy[2], wz[2];
+        const int mx = stencil(0, i, ix, wx), my = stencil(1, j, iy, wy), mz = stencil(2, k, iz, wz);
+        PetscInt cols[8];
+        PetscScalar vals[8];
+        int n = 0;
+        for (int c = 0; c < mz; ++c)
+          for (int b = 0; b < my; ++b)
+            for (int a = 0; a < mx; ++a) {
+              cols[n] = coarse({ix[a], iy[b], iz[c]});
+              vals[n++] = wx[a] * wy[b] * wz[c];
+            }
+        const PetscInt row = fine({i, j, k});
+        CFD_PETSC(MatSetValues(P, 1, &row, n, cols, vals, INSERT_VALUES));
+      }
+  CFD_PETSC(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
+  CFD_PETSC(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
+  return P;
+}
 }  // namespace
 
 PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool singular) : g_(g) {
@@ -37,8 +148,6 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
   CFD_PETSC(DMCreateGlobalVector(pda, &b_));
   CFD_PETSC(DMCreateGlobalVector(pda, &x_));
   CFD_PETSC(KSPCreate(g.comm(), &ksp_));
-  CFD_PETSC(KSPSetDM(ksp_, pda));
-  CFD_PETSC(KSPSetDMActive(ksp_, PETSC_FALSE));
   CFD_PETSC(KSPSetType(ksp_, KSPCG));
   CFD_PETSC(KSPSetTolerances(ksp_, rtol, atol, PETSC_DEFAULT, 1000));
   CFD_PETSC(KSPSetInitialGuessNonzero(ksp_, PETSC_FALSE));
@@ -49,6 +158,25 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
     CFD_PETSC(PCSetType(pc, PCMG));
     CFD_PETSC(PCMGSetLevels(pc, levels_, nullptr));
     CFD_PETSC(PCMGSetGalerkin(pc, PC_MG_GALERKIN_BOTH));
+    // The hierarchy is algebraic: coarse DMDAs only lay out the cells, the interpolation is ours.
+    std::vector<DM> dms(levels_);
+    dms[levels_ - 1] = pda;
+    for (Int l = levels_ - 1; l > 0; --l) CFD_PETSC(DMCoarsen(dms[l], g.comm(), &dms[l - 1]));
+    for (Int l = levels_ - 1; l > 0; --l) {
+      Mat P = cell_centred_prolongation(dms[l - 1], dms[l]);
+      CFD_PETSC(PCMGSetInterpolation(pc, l, P));
+      CFD_PETSC(MatDestroy(&P));
+    }
+    for (Int l = 0; l < levels_ - 1; ++l) CFD_PETSC(DMDestroy(&dms[l]));
+    // Smoother: PETSc's default Chebyshev, preconditioned by Jacobi rather than SOR; measured 2.2x faster
+    // per solve at 64^3 and 128^3 with the same iteration count (SOR does not vectorise).
+    for (Int l = 1; l < levels_; ++l) {
+      KSP smoother;
+      PC spc;
+      CFD_PETSC(PCMGGetSmoother(pc, l, &smoother));
+      CFD_PETSC(KSPGetPC(smoother, &spc));
+      CFD_PETSC(PCSetType(spc, PCJACOBI));
+    }
     // V-cycles: symmetric, as CG needs (full MG took fewer iterations on one rank but is not symmetric
     // and made CG stall on two)
   } else {

@@ -1,6 +1,7 @@
 // The pressure-correction system: a 7-point SPD operator on the pressure DMDA, solved with KSP.
-// Default: CG with PCMG (Galerkin coarse operators, Q0 interpolation on the cell DMDA), levels chosen
-// from the grid's divisibility; everything can be overridden with PETSc options (-ksp_type, -pc_type).
+// Default: CG with PCMG (V-cycles, cell-centred trilinear prolongation, Galerkin coarse operators,
+// Chebyshev-Jacobi smoothing), levels chosen from the grid's divisibility; everything can be overridden
+// with PETSc options (-ksp_type, -pc_type, -mg_levels_*).
 #pragma once
 #include <petscksp.h>
 
