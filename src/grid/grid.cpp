@@ -66,6 +66,19 @@ Grid::~Grid() {
   DMDestroy(&da_);
 }
 
+std::array<std::vector<Real>, 3> Grid::rank_cuts() const {
+  std::array<std::vector<Real>, 3> cuts;
+  for (int d = 0; d < 3; ++d) {
+    Int acc = 0;
+    cuts[d].push_back(origin_[d]);
+    for (size_t r = 0; r < ranges_[d].size(); ++r) {
+      acc += ranges_[d][r];
+      cuts[d].push_back(r + 1 == ranges_[d].size() ? origin_[d] + size_[d] : origin_[d] + acc * h_[d]);
+    }
+  }
+  return cuts;
+}
+
 int Grid::owner_of(const Vec3& x) const {
   Int3 c{};
   int rank_xyz[3];

@@ -1,0 +1,87 @@
+// Linear spring-dashpot contact with tangential spring and Coulomb friction (Deen et al. 2007, eqs. 30 and
+// 43; formulas.md "Soft-sphere contact"). Given k_n, normal restitution e_n, tangential restitution beta_0
+// and friction mu_f, the damping follows from the reduced mass of each contact:
+//   eta_n = -2 ln(e_n) sqrt(m_ab k_n / (pi^2 + ln^2 e_n)),      t_c = sqrt(m_ab (pi^2 + ln^2 e_n) / k_n)
+//   k_t = (2/7) k_n (pi^2 + ln^2 b0) / (pi^2 + ln^2 e_n),       eta_t = -2 ln(b0) sqrt((2/7) m_ab k_t / (pi^2 + ln^2 b0))
+// With these the tangential oscillation of a sticking sphere lasts exactly t_c, so a sticking contact
+// returns -beta_0 times the tangential velocity of the contact point.
+#pragma once
+#include <cmath>
+
+#include "cfddem/core/types.hpp"
+
+namespace cfddem::dem {
+
+inline Real dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+struct ContactLaw {
+  Real k_n = 0;     // normal stiffness [N/m]
+  Real e_n = 1;     // normal restitution [-]
+  Real beta0 = 1;   // tangential restitution of the contact point (-1: frictionless, 1: perfectly rough) [-]
+  Real mu_f = 0;    // Coulomb friction coefficient [-]
+  // derived (set by make)
+  Real c_n = 0;     // eta_n / sqrt(m_ab) [sqrt(N kg)/m]
+  Real k_t = 0;     // tangential stiffness [N/m]
+  Real c_t = 0;     // eta_t / sqrt(m_ab)
+
+  static ContactLaw make(Real k_n, Real e_n, Real beta0, Real mu_f) {
+    ContactLaw L;
+    L.k_n = k_n;
+    L.e_n = e_n;
+    L.beta0 = beta0;
+    L.mu_f = mu_f;
+    const Real le = std::log(e_n), pi2 = M_PI * M_PI;
+    L.c_n = -2 * le * std::sqrt(k_n / (pi2 + le * le));
+    // beta0 = 0 would make ln diverge: it means a critically damped tangential spring; |beta0| is used as
+    // restitution with the spring, beta0 <= 0 is clamped to 1e-6 (practically full tangential damping).
+    const Real b = std::max<Real>(std::abs(beta0), 1e-6), lb = std::log(b);
+    L.k_t = (2.0 / 7.0) * k_n * (pi2 + lb * lb) / (pi2 + le * le);
+    L.c_t = -2 * lb * std::sqrt((2.0 / 7.0) * L.k_t / (pi2 + lb * lb));
+    return L;
+  }
+  // Contact duration for reduced mass m_ab [s].
+  Real t_c(Real m_ab) const {
+    const Real le = std::log(e_n);
+    return std::sqrt(m_ab * (M_PI * M_PI + le * le) / k_n);
+  }
+};
+
+// One contact, seen from particle a. n: unit vector from a to b; delta > 0: overlap; vrel: velocity of a's
+// contact point relative to b's; s: tangential spring (updated in place); returns the force on a and
+// writes the tangential force ft (the torque on a is R_a n x ft, on b R_b n x ft).
+inline Vec3 contact_force(const ContactLaw& L, Real m_ab, const Vec3& n, Real delta, const Vec3& vrel, Vec3& s,
+                          Real dt, Vec3& ft) {
+  const Real sq = std::sqrt(m_ab);
+  const Real vn = dot(vrel, n);
+  const Vec3 vt{vrel[0] - vn * n[0], vrel[1] - vn * n[1], vrel[2] - vn * n[2]};
+  const Real fn = L.k_n * delta + L.c_n * sq * vn;  // along -n on a
+  // Keep the spring in the tangent plane as the contact rotates, at its old length.
+  const Real s2 = dot(s, s);
+  if (s2 > 0) {
+    const Real sn = dot(s, n);
+    Vec3 p{s[0] - sn * n[0], s[1] - sn * n[1], s[2] - sn * n[2]};
+    const Real p2 = dot(p, p);
+    const Real k = p2 > 0 ? std::sqrt(s2 / p2) : 0;
+    s = {p[0] * k, p[1] * k, p[2] * k};
+  }
+  const Real ct = L.c_t * sq;
+  for (int c = 0; c < 3; ++c) ft[c] = -L.k_t * (s[c] + 0.5 * dt * vt[c]) - ct * vt[c];
+  const Real ft2 = dot(ft, ft), fmax = L.mu_f * std::abs(fn);
+  if (ft2 > fmax * fmax) {  // sliding: Coulomb limit, and the spring shortened to match it
+    const Real k = fmax / std::sqrt(ft2);
+    for (int c = 0; c < 3; ++c) {
+      ft[c] *= k;
+      s[c] = -(ft[c] + ct * vt[c]) / L.k_t - 0.5 * dt * vt[c];
+    }
+  }
+  // The spring advances with the contact-point velocity of the step start, and the force takes it at
+  // mid-step: the tangential oscillation then keeps the period the normal one has under symplectic Euler
+  // (sticking impact, beta_0 = 0.33, dt = t_c/50: contact-point ratio -0.334; -0.318 with the end-of-step spring).
+  for (int c = 0; c < 3; ++c) s[c] += vt[c] * dt;
+  return {-fn * n[0] + ft[0], -fn * n[1] + ft[1], -fn * n[2] + ft[2]};
+}
+
+}  // namespace cfddem::dem

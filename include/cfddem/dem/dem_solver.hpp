@@ -1,0 +1,95 @@
+// The discrete element method: soft spheres (dem/contact.hpp) among themselves and against the planar
+// walls of the box, under gravity, integrated with symplectic Euler, in parallel on the decomposition's
+// boxes (comm/). Neighbour lists come from cell lists with a Verlet skin and are rebuilt only when some
+// particle has moved more than half the skin; particles migrate and the halo is rebuilt at the same time.
+//
+// Contacts are stored as a half list sorted by (smaller id, larger id), each force computed once in that
+// orientation, so forces sum in the same order whatever the rank count: 1 and N ranks agree to round-off.
+// A pair between an owned particle and a ghost is computed on both ranks, each keeping its own particle's
+// side; the tangential spring of each contact travels with its particles through migrations.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "cfddem/comm/exchange.hpp"
+#include "cfddem/dem/contact.hpp"
+
+namespace cfddem::dem {
+
+struct WallSpec {
+  bool open = false;  // open face: a particle whose centre leaves is removed and counted; else a wall
+  ContactLaw law;     // wall contact (m_ab = the particle's mass)
+};
+
+struct DemParams {
+  ContactLaw law;                  // particle-particle contacts
+  std::array<WallSpec, 6> walls;   // faces x_min, x_max, y_min, y_max, z_min, z_max of the domain
+  Vec3 gravity{0, 0, -9.81};       // [m/s^2]
+  Real skin = 0;                   // Verlet skin [m]; 0: a tenth of the largest diameter
+  bool thermal = false;            // carry temperatures and heat capacities
+};
+
+struct DemStats {  // global (reduced over ranks)
+  long long count = 0;       // owned particles
+  long long removed = 0;     // left through open faces so far
+  double kinetic = 0;        // translational + rotational kinetic energy [J]
+  Vec3 momentum{0, 0, 0};    // [kg m/s]
+  double mass = 0;           // [kg]
+  double max_overlap = 0;    // largest overlap / smaller diameter of the pair, over current contacts [-]
+  long long rebuilds = 0;    // neighbour-list rebuilds so far
+  long long contacts = 0;    // particle-particle contacts now (each counted once)
+  long long migrated = 0;    // particles sent to another rank so far
+};
+
+class DemSolver {
+ public:
+  DemSolver(const comm::Decomposition& dec, const DemParams& p);
+
+  particles::ParticleStore& particles() { return p_; }
+  const particles::ParticleStore& particles() const { return p_; }
+  const DemParams& params() const { return par_; }
+
+  // Collective: sends the particles added on each rank (anywhere in the domain) to their owners, builds
+  // the halo and the neighbour lists. Call after adding particles, before stepping.
+  void setup();
+  // Collective: one DEM step of size dt.
+  void step(Real dt);
+  // Collective: the shortest contact duration among the particles present (particle pairs and walls) [s].
+  Real collision_time() const;
+  // Collective.
+  DemStats stats() const;
+
+  // Contact history of owned particles (as migration carries it), for checkpoints and tests.
+  particles::ContactMemos memos() const;
+  // Restores contact history (from a checkpoint) before setup(): memos of the owned particles in order.
+  void set_memos(particles::ContactMemos m) { memos_ = std::move(m); }
+  long long rebuilds() const { return rebuilds_; }
+  Real skin() const { return skin_; }
+  size_t bytes() const;  // memory held by the particle arrays and lists on this rank
+
+ private:
+  void rebuild();
+  void build_lists();
+  void check_domain();  // collective: removes particles past open faces, stops on ones past walls
+  void compute_forces(Real dt);
+
+  const comm::Decomposition& dec_;
+  DemParams par_;
+  particles::ParticleStore p_;
+  comm::HaloPlan halo_;
+  particles::ContactMemos memos_;
+  Real skin_ = 0, width_ = 0, d_max_ = 0;
+  std::vector<Vec3> x_build_;  // owned positions at the last rebuild
+  // particle pairs (local indices, a has the smaller id) and wall contacts
+  std::vector<std::uint32_t> pa_, pb_;
+  std::vector<Vec3> ps_;
+  std::vector<std::uint32_t> wp_;
+  std::vector<std::uint8_t> wf_;
+  std::vector<Vec3> ws_;
+  std::array<Real, 6> wall_pos_{};
+  long long rebuilds_ = 0, removed_ = 0, migrated_ = 0;
+  bool ghosts_fresh_ = false;
+};
+
+}  // namespace cfddem::dem

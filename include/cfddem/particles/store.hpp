@@ -1,0 +1,80 @@
+// The particle store: structure of arrays, owned particles in [0, n_owned), ghosts (read-only copies of
+// other ranks' particles near this rank's box) in [n_owned, size()). Units SI.
+//
+// Per particle: id, position, velocity, angular velocity, diameter, mass, and the force and torque
+// accumulators (owned only). Temperature and heat capacity are allocated only when the case is thermal.
+// Contact history does not live here but in the DEM's contact lists (dem/), which move it with its
+// particles (comm/).
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "cfddem/core/types.hpp"
+
+namespace cfddem::particles {
+
+using Id = std::int64_t;
+
+class ParticleStore {
+ public:
+  explicit ParticleStore(bool thermal = false) : thermal_(thermal) {}
+
+  size_t size() const { return id.size(); }
+  size_t n_owned() const { return n_owned_; }
+  size_t n_ghost() const { return size() - n_owned_; }
+  bool thermal() const { return thermal_; }
+
+  // Appends an owned particle; only valid while there are no ghosts.
+  void add_owned(Id pid, const Vec3& pos, const Vec3& vel, Real diameter, Real density, Real temp = 0,
+                 Real heat_capacity = 0);
+  // Drops all ghosts (before a migration or halo rebuild).
+  void clear_ghosts() { resize(n_owned_); }
+  // Resizes every array; new entries are zero. Owned count is set separately.
+  void resize(size_t n);
+  void set_n_owned(size_t n) { n_owned_ = n; }
+  // Moves particle src to slot dst (all attributes).
+  void move(size_t src, size_t dst);
+
+  // attributes (one contiguous array each)
+  std::vector<Id> id;
+  std::vector<Vec3> x;      // position of the centre [m]
+  std::vector<Vec3> v;      // velocity [m/s]
+  std::vector<Vec3> w;      // angular velocity [1/s]
+  std::vector<Real> d;      // diameter [m]
+  std::vector<Real> m;      // mass [kg]
+  std::vector<Vec3> f;      // force accumulator [N] (owned)
+  std::vector<Vec3> tq;     // torque accumulator [N m] (owned)
+  std::vector<Real> T;      // temperature [K] (thermal only)
+  std::vector<Real> cp;     // specific heat capacity [J/(kg K)] (thermal only)
+
+  // Bytes held per particle slot (capacity-based), for the memory report.
+  size_t bytes() const;
+
+ private:
+  bool thermal_;
+  size_t n_owned_ = 0;
+};
+
+}  // namespace cfddem::particles
+
+namespace cfddem::particles {
+
+// Contact history carried by an owned particle through a migration: for each contact it is in, the
+// partner (a particle id, or a wall code from wall_partner()) and the tangential spring [m].
+struct ContactMemo {
+  Id partner;
+  Vec3 spring;
+};
+// CSR over owned particles: the memos of particle i are e[start[i], start[i+1]).
+struct ContactMemos {
+  std::vector<std::uint32_t> start{0};
+  std::vector<ContactMemo> e;
+  void clear() {
+    start.assign(1, 0);
+    e.clear();
+  }
+};
+// Partner code of wall face f (0..5): below every particle id.
+inline constexpr Id wall_partner(int face) { return -1 - face; }
+
+}  // namespace cfddem::particles

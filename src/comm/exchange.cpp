@@ -1,0 +1,205 @@
+#include "cfddem/comm/exchange.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <numeric>
+
+#include "cfddem/core/error.hpp"
+#include "cfddem/core/log.hpp"
+
+namespace cfddem::comm {
+
+using particles::ContactMemo;
+using particles::ContactMemos;
+using particles::ParticleStore;
+
+namespace {
+
+// Fixed part of a particle record in doubles: id, x, v, w, d, m, (T, cp), memo count.
+size_t record_doubles(const ParticleStore& p) { return 1 + 9 + 2 + (p.thermal() ? 2 : 0) + 1; }
+
+void pack(const ParticleStore& p, size_t i, std::vector<double>& b) {
+  b.push_back(std::bit_cast<double>(p.id[i]));
+  for (int c = 0; c < 3; ++c) b.push_back(p.x[i][c]);
+  for (int c = 0; c < 3; ++c) b.push_back(p.v[i][c]);
+  for (int c = 0; c < 3; ++c) b.push_back(p.w[i][c]);
+  b.push_back(p.d[i]);
+  b.push_back(p.m[i]);
+  if (p.thermal()) {
+    b.push_back(p.T[i]);
+    b.push_back(p.cp[i]);
+  }
+}
+
+size_t unpack(ParticleStore& p, size_t i, const double* b) {
+  size_t k = 0;
+  p.id[i] = std::bit_cast<particles::Id>(b[k++]);
+  for (int c = 0; c < 3; ++c) p.x[i][c] = b[k++];
+  for (int c = 0; c < 3; ++c) p.v[i][c] = b[k++];
+  for (int c = 0; c < 3; ++c) p.w[i][c] = b[k++];
+  p.d[i] = b[k++];
+  p.m[i] = b[k++];
+  if (p.thermal()) {
+    p.T[i] = b[k++];
+    p.cp[i] = b[k++];
+  }
+  p.f[i] = {0, 0, 0};
+  p.tq[i] = {0, 0, 0};
+  return k;
+}
+
+// Alltoall of counts, then Alltoallv of the doubles grouped by destination.
+std::vector<double> exchange_doubles(MPI_Comm comm, const std::vector<std::vector<double>>& out) {
+  const int size = static_cast<int>(out.size());
+  std::vector<int> scount(size), rcount(size), sdisp(size + 1, 0), rdisp(size + 1, 0);
+  for (int r = 0; r < size; ++r) {
+    if (out[r].size() > static_cast<size_t>(std::numeric_limits<int>::max() / 2))
+      throw Error("particle exchange: message too large");
+    scount[r] = static_cast<int>(out[r].size());
+  }
+  CFD_MPI(MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm));
+  for (int r = 0; r < size; ++r) {
+    sdisp[r + 1] = sdisp[r] + scount[r];
+    rdisp[r + 1] = rdisp[r] + rcount[r];
+  }
+  std::vector<double> sbuf(sdisp[size]), rbuf(rdisp[size]);
+  for (int r = 0; r < size; ++r) std::copy(out[r].begin(), out[r].end(), sbuf.begin() + sdisp[r]);
+  CFD_MPI(MPI_Alltoallv(sbuf.data(), scount.data(), sdisp.data(), MPI_DOUBLE, rbuf.data(), rcount.data(),
+                        rdisp.data(), MPI_DOUBLE, comm));
+  return rbuf;
+}
+
+}  // namespace
+
+size_t migrate(const Decomposition& dec, ParticleStore& p, ContactMemos& memos) {
+  p.clear_ghosts();
+  const size_t n = p.n_owned();
+  std::vector<std::vector<double>> out(dec.size());
+  std::vector<char> leave(n, 0);
+  size_t sent = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const int r = dec.owner_of(p.x[i]);
+    if (r < 0) throw Error(format("particle %lld outside the domain reached migration", static_cast<long long>(p.id[i])));
+    if (r == dec.rank()) continue;
+    leave[i] = 1;
+    ++sent;
+    auto& b = out[r];
+    pack(p, i, b);
+    b.push_back(static_cast<double>(memos.start[i + 1] - memos.start[i]));
+    for (auto k = memos.start[i]; k < memos.start[i + 1]; ++k) {
+      b.push_back(std::bit_cast<double>(memos.e[k].partner));
+      for (int c = 0; c < 3; ++c) b.push_back(memos.e[k].spring[c]);
+    }
+  }
+  const std::vector<double> in = exchange_doubles(dec.comm(), out);
+  // Keep the stayers in order, then append the arrivals.
+  ContactMemos kept;
+  size_t dst = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (leave[i]) continue;
+    if (dst != i) p.move(i, dst);
+    for (auto k = memos.start[i]; k < memos.start[i + 1]; ++k) kept.e.push_back(memos.e[k]);
+    kept.start.push_back(static_cast<std::uint32_t>(kept.e.size()));
+    ++dst;
+  }
+  const size_t rec = record_doubles(p);
+  size_t pos = 0, count = 0;
+  while (pos < in.size()) {  // count arrivals first
+    const size_t nm = static_cast<size_t>(in[pos + rec - 1]);
+    pos += rec + 4 * nm;
+    ++count;
+  }
+  p.resize(dst + count);
+  pos = 0;
+  for (size_t a = 0; a < count; ++a) {
+    pos += unpack(p, dst + a, &in[pos]);
+    const size_t nm = static_cast<size_t>(in[pos++]);
+    for (size_t k = 0; k < nm; ++k, pos += 4)
+      kept.e.push_back(ContactMemo{std::bit_cast<particles::Id>(in[pos]), {in[pos + 1], in[pos + 2], in[pos + 3]}});
+    kept.start.push_back(static_cast<std::uint32_t>(kept.e.size()));
+  }
+  p.set_n_owned(dst + count);
+  memos = std::move(kept);
+  return sent;
+}
+
+void HaloPlan::build(const Decomposition& dec, ParticleStore& p, Real width) {
+  comm_ = dec.comm();
+  if (dec.size() > 1 && width > dec.min_box_edge())
+    throw InputError(format("the particle halo (%.4g m: largest diameter plus skin) is wider than the thinnest "
+                            "rank box (%.4g m); use fewer ranks or a smaller particles.skin",
+                            width, dec.min_box_edge()));
+  p.clear_ghosts();
+  const size_t n = p.n_owned();
+  std::vector<std::pair<int, std::uint32_t>> entries;
+  std::vector<int> near;
+  for (size_t i = 0; i < n; ++i) {
+    near.clear();
+    dec.ranks_near(p.x[i], width, near);
+    for (int r : near) entries.emplace_back(r, static_cast<std::uint32_t>(i));
+  }
+  std::stable_sort(entries.begin(), entries.end(), [](auto& a, auto& b) { return a.first < b.first; });
+  std::vector<std::vector<double>> out(dec.size());
+  send_rank_.clear();
+  send_start_.assign(1, 0);
+  send_idx_.clear();
+  for (size_t k = 0; k < entries.size(); ++k) {
+    const int r = entries[k].first;
+    if (send_rank_.empty() || send_rank_.back() != r) {
+      if (!send_rank_.empty()) send_start_.push_back(static_cast<int>(send_idx_.size()));
+      send_rank_.push_back(r);
+    }
+    send_idx_.push_back(entries[k].second);
+    pack(p, entries[k].second, out[r]);
+  }
+  if (!send_rank_.empty()) send_start_.push_back(static_cast<int>(send_idx_.size()));
+  // Who sends to us, and how many: from the counts of the exchange itself.
+  const size_t rec = record_doubles(p) - 1;  // no memo count for ghosts
+  std::vector<int> scount(dec.size()), rcount(dec.size());
+  for (int r = 0; r < dec.size(); ++r) scount[r] = static_cast<int>(out[r].size() / rec);
+  CFD_MPI(MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm_));
+  const std::vector<double> in = exchange_doubles(comm_, out);
+  recv_rank_.clear();
+  recv_start_.assign(1, 0);
+  for (int r = 0; r < dec.size(); ++r)
+    if (rcount[r] > 0) {
+      recv_rank_.push_back(r);
+      recv_start_.push_back(recv_start_.back() + rcount[r]);
+    }
+  const size_t ng = in.size() / rec;
+  p.resize(n + ng);
+  for (size_t g = 0; g < ng; ++g) unpack(p, n + g, &in[g * rec]);
+}
+
+void HaloPlan::gather(ParticleStore& p) {
+  if (send_rank_.empty() && recv_rank_.empty()) return;
+  const int per = 9 + (p.thermal() ? 1 : 0);
+  sbuf_.resize(send_idx_.size() * per);
+  rbuf_.resize(static_cast<size_t>(recv_start_.back()) * per);
+  size_t k = 0;
+  for (std::uint32_t i : send_idx_) {
+    for (int c = 0; c < 3; ++c) sbuf_[k++] = p.x[i][c];
+    for (int c = 0; c < 3; ++c) sbuf_[k++] = p.v[i][c];
+    for (int c = 0; c < 3; ++c) sbuf_[k++] = p.w[i][c];
+    if (p.thermal()) sbuf_[k++] = p.T[i];
+  }
+  req_.assign(send_rank_.size() + recv_rank_.size(), MPI_REQUEST_NULL);
+  size_t q = 0;
+  for (size_t r = 0; r < recv_rank_.size(); ++r)
+    CFD_MPI(MPI_Irecv(rbuf_.data() + static_cast<size_t>(recv_start_[r]) * per, (recv_start_[r + 1] - recv_start_[r]) * per,
+                      MPI_DOUBLE, recv_rank_[r], 71, comm_, &req_[q++]));
+  for (size_t r = 0; r < send_rank_.size(); ++r)
+    CFD_MPI(MPI_Isend(sbuf_.data() + static_cast<size_t>(send_start_[r]) * per, (send_start_[r + 1] - send_start_[r]) * per,
+                      MPI_DOUBLE, send_rank_[r], 71, comm_, &req_[q++]));
+  CFD_MPI(MPI_Waitall(static_cast<int>(req_.size()), req_.data(), MPI_STATUSES_IGNORE));
+  const size_t n = p.n_owned(), ng = recv_start_.back();
+  k = 0;
+  for (size_t g = n; g < n + ng; ++g) {
+    for (int c = 0; c < 3; ++c) p.x[g][c] = rbuf_[k++];
+    for (int c = 0; c < 3; ++c) p.v[g][c] = rbuf_[k++];
+    for (int c = 0; c < 3; ++c) p.w[g][c] = rbuf_[k++];
+    if (p.thermal()) p.T[g] = rbuf_[k++];
+  }
+}
+
+}  // namespace cfddem::comm

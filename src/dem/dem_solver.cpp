@@ -1,0 +1,392 @@
+#include "cfddem/dem/dem_solver.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <numeric>
+#include <unordered_map>
+
+#include "cfddem/core/error.hpp"
+#include "cfddem/core/log.hpp"
+
+namespace cfddem::dem {
+
+using particles::ContactMemo;
+using particles::ContactMemos;
+using particles::Id;
+
+namespace {
+
+std::uint64_t pair_key(Id a, Id b) {
+  if (a > b) std::swap(a, b);  // walls (negative) come first
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
+}
+
+}  // namespace
+
+DemSolver::DemSolver(const comm::Decomposition& dec, const DemParams& p) : dec_(dec), par_(p), p_(p.thermal) {
+  const Vec3 lo = dec.domain_lo(), hi = dec.domain_hi();
+  for (int d = 0; d < 3; ++d) {
+    wall_pos_[2 * d] = lo[d];
+    wall_pos_[2 * d + 1] = hi[d];
+  }
+}
+
+Real DemSolver::collision_time() const {
+  double mmin = std::numeric_limits<double>::max();
+  for (size_t i = 0; i < p_.n_owned(); ++i) mmin = std::min(mmin, p_.m[i]);
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &mmin, 1, MPI_DOUBLE, MPI_MIN, dec_.comm()));
+  if (mmin == std::numeric_limits<double>::max()) return std::numeric_limits<double>::max();
+  Real tc = par_.law.t_c(mmin / 2);
+  for (const auto& w : par_.walls)
+    if (!w.open) tc = std::min(tc, w.law.t_c(mmin));
+  return tc;
+}
+
+void DemSolver::setup() {
+  double dmax = 0;
+  for (size_t i = 0; i < p_.n_owned(); ++i) dmax = std::max(dmax, p_.d[i]);
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &dmax, 1, MPI_DOUBLE, MPI_MAX, dec_.comm()));
+  d_max_ = dmax;
+  skin_ = par_.skin > 0 ? par_.skin : 0.1 * d_max_;
+  width_ = d_max_ + skin_;
+  if (memos_.start.size() != p_.n_owned() + 1) {
+    memos_.start.assign(p_.n_owned() + 1, 0);
+    memos_.e.clear();
+  }
+  check_domain();
+  comm::migrate(dec_, p_, memos_);
+  halo_.build(dec_, p_, width_);
+  build_lists();
+  ghosts_fresh_ = true;
+}
+
+ContactMemos DemSolver::memos() const {
+  ContactMemos m;
+  const size_t n = p_.n_owned();
+  std::vector<std::uint32_t> count(n + 1, 0);
+  auto touching = [](const Vec3& s) { return s[0] != 0 || s[1] != 0 || s[2] != 0; };
+  for (size_t k = 0; k < pa_.size(); ++k)
+    if (touching(ps_[k])) {
+      if (pa_[k] < n) ++count[pa_[k]];
+      if (pb_[k] < n) ++count[pb_[k]];
+    }
+  for (size_t k = 0; k < wp_.size(); ++k)
+    if (touching(ws_[k])) ++count[wp_[k]];
+  m.start.assign(n + 1, 0);
+  for (size_t i = 0; i < n; ++i) m.start[i + 1] = m.start[i] + count[i];
+  m.e.resize(m.start[n]);
+  std::vector<std::uint32_t> fill(m.start.begin(), m.start.end() - 1);
+  for (size_t k = 0; k < pa_.size(); ++k)
+    if (touching(ps_[k])) {
+      if (pa_[k] < n) m.e[fill[pa_[k]]++] = ContactMemo{p_.id[pb_[k]], ps_[k]};
+      if (pb_[k] < n) m.e[fill[pb_[k]]++] = ContactMemo{p_.id[pa_[k]], ps_[k]};
+    }
+  for (size_t k = 0; k < wp_.size(); ++k)
+    if (touching(ws_[k])) m.e[fill[wp_[k]]++] = ContactMemo{particles::wall_partner(wf_[k]), ws_[k]};
+  return m;
+}
+
+void DemSolver::check_domain() {
+  // Particles past an open face are removed; a particle past a wall (or not finite) stops the run.
+  const size_t n = p_.n_owned();
+  Id bad = -1;
+  Vec3 bad_x{}, bad_v{};
+  size_t dst = 0;
+  std::vector<char> keep(n, 1);
+  long long removed = 0;
+  for (size_t i = 0; i < n; ++i) {
+    for (int f = 0; f < 6; ++f) {
+      const int d = f / 2;
+      const bool out = (f % 2 == 0) ? !(p_.x[i][d] >= wall_pos_[f]) : !(p_.x[i][d] <= wall_pos_[f]);
+      if (!out) continue;
+      if (par_.walls[f].open && std::isfinite(p_.x[i][d])) {
+        keep[i] = 0;
+      } else if (bad < 0 || p_.id[i] < bad) {
+        bad = p_.id[i];
+        bad_x = p_.x[i];
+        bad_v = p_.v[i];
+      }
+      break;
+    }
+  }
+  struct {
+    double id;
+    int rank;
+  } loc{static_cast<double>(bad), dec_.rank()}, glob;
+  CFD_MPI(MPI_Allreduce(&loc, &glob, 1, MPI_DOUBLE_INT, MPI_MAXLOC, dec_.comm()));
+  if (glob.id >= 0) {
+    double info[6] = {bad_x[0], bad_x[1], bad_x[2], bad_v[0], bad_v[1], bad_v[2]};
+    CFD_MPI(MPI_Bcast(info, 6, MPI_DOUBLE, glob.rank, dec_.comm()));
+    throw BreakdownError(format("particle %lld left the domain through a wall at x = (%.6g, %.6g, %.6g) m with "
+                                "v = (%.4g, %.4g, %.4g) m/s: the time step is too large for the contact "
+                                "stiffness, or the particle was placed outside",
+                                static_cast<long long>(glob.id), info[0], info[1], info[2], info[3], info[4], info[5]));
+  }
+  // Compact (memos follow their particles).
+  ContactMemos kept;
+  for (size_t i = 0; i < n; ++i) {
+    if (!keep[i]) {
+      ++removed;
+      continue;
+    }
+    if (dst != i) p_.move(i, dst);
+    if (memos_.start.size() == n + 1)
+      for (auto k = memos_.start[i]; k < memos_.start[i + 1]; ++k) kept.e.push_back(memos_.e[k]);
+    kept.start.push_back(static_cast<std::uint32_t>(kept.e.size()));
+    ++dst;
+  }
+  if (removed) {
+    p_.resize(dst);
+    p_.set_n_owned(dst);
+    memos_ = std::move(kept);
+  }
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &removed, 1, MPI_LONG_LONG, MPI_SUM, dec_.comm()));
+  removed_ += removed;
+}
+
+void DemSolver::rebuild() {
+  memos_ = memos();
+  p_.clear_ghosts();
+  check_domain();
+  long long sent = static_cast<long long>(comm::migrate(dec_, p_, memos_));
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &sent, 1, MPI_LONG_LONG, MPI_SUM, dec_.comm()));
+  migrated_ += sent;
+  halo_.build(dec_, p_, width_);
+  build_lists();
+  ++rebuilds_;
+}
+
+void DemSolver::build_lists() {
+  const size_t n = p_.n_owned(), all = p_.size();
+  // Cell lists over this rank's box plus the halo; cells at least as wide as the pair cutoff.
+  const Vec3 blo = dec_.lo(dec_.rank()), bhi = dec_.hi(dec_.rank());
+  Vec3 lo;
+  Int3 nb;
+  Vec3 inv;
+  for (int d = 0; d < 3; ++d) {
+    lo[d] = blo[d] - width_;
+    const Real len = bhi[d] - blo[d] + 2 * width_;
+    nb[d] = std::max<Int>(1, static_cast<Int>(len / width_));
+    nb[d] = std::min<Int>(nb[d], 1024);
+    inv[d] = nb[d] / len;
+  }
+  auto cell_of = [&](const Vec3& x) {
+    Int c[3];
+    for (int d = 0; d < 3; ++d) c[d] = std::clamp<Int>(static_cast<Int>((x[d] - lo[d]) * inv[d]), 0, nb[d] - 1);
+    return Int3{c[0], c[1], c[2]};
+  };
+  const size_t ncell = static_cast<size_t>(nb[0]) * nb[1] * nb[2];
+  std::vector<std::uint32_t> head(ncell + 1, 0), order(all);
+  std::vector<std::uint32_t> cell(all);
+  for (size_t i = 0; i < all; ++i) {
+    const Int3 c = cell_of(p_.x[i]);
+    cell[i] = static_cast<std::uint32_t>((c[2] * nb[1] + c[1]) * nb[0] + c[0]);
+    ++head[cell[i] + 1];
+  }
+  std::partial_sum(head.begin(), head.end(), head.begin());
+  {
+    std::vector<std::uint32_t> fill(head.begin(), head.end() - 1);
+    for (size_t i = 0; i < all; ++i) order[fill[cell[i]]++] = static_cast<std::uint32_t>(i);
+  }
+  pa_.clear();
+  pb_.clear();
+  for (size_t i = 0; i < n; ++i) {
+    const Int3 c = cell_of(p_.x[i]);
+    for (Int k = std::max<Int>(0, c[2] - 1); k <= std::min<Int>(nb[2] - 1, c[2] + 1); ++k)
+      for (Int j = std::max<Int>(0, c[1] - 1); j <= std::min<Int>(nb[1] - 1, c[1] + 1); ++j)
+        for (Int l = std::max<Int>(0, c[0] - 1); l <= std::min<Int>(nb[0] - 1, c[0] + 1); ++l) {
+          const size_t cc = (k * nb[1] + j) * nb[0] + l;
+          for (auto q = head[cc]; q < head[cc + 1]; ++q) {
+            const std::uint32_t o = order[q];
+            if (o == i) continue;
+            if (o < n && p_.id[o] < p_.id[i]) continue;  // owned pair: found from its smaller id
+            const Real cut = 0.5 * (p_.d[i] + p_.d[o]) + skin_;
+            Real r2 = 0;
+            for (int d = 0; d < 3; ++d) r2 += (p_.x[o][d] - p_.x[i][d]) * (p_.x[o][d] - p_.x[i][d]);
+            if (r2 >= cut * cut) continue;
+            const bool i_first = p_.id[i] < p_.id[o];
+            pa_.push_back(i_first ? static_cast<std::uint32_t>(i) : o);
+            pb_.push_back(i_first ? o : static_cast<std::uint32_t>(i));
+          }
+        }
+  }
+  // Deterministic order: by (smaller id, larger id), the same on any number of ranks.
+  std::vector<std::uint32_t> perm(pa_.size());
+  std::iota(perm.begin(), perm.end(), 0);
+  std::sort(perm.begin(), perm.end(), [&](std::uint32_t a, std::uint32_t b) {
+    const Id ia = p_.id[pa_[a]], ib = p_.id[pa_[b]];
+    return ia != ib ? ia < ib : p_.id[pb_[a]] < p_.id[pb_[b]];
+  });
+  std::unordered_map<std::uint64_t, Vec3> hist;
+  hist.reserve(memos_.e.size());
+  for (size_t i = 0; i < n && i + 1 < memos_.start.size(); ++i)
+    for (auto k = memos_.start[i]; k < memos_.start[i + 1]; ++k) hist[pair_key(p_.id[i], memos_.e[k].partner)] = memos_.e[k].spring;
+  {
+    std::vector<std::uint32_t> a(perm.size()), b(perm.size());
+    ps_.assign(perm.size(), Vec3{0, 0, 0});
+    for (size_t k = 0; k < perm.size(); ++k) {
+      a[k] = pa_[perm[k]];
+      b[k] = pb_[perm[k]];
+      auto it = hist.find(pair_key(p_.id[a[k]], p_.id[b[k]]));
+      if (it != hist.end()) ps_[k] = it->second;
+    }
+    pa_.swap(a);
+    pb_.swap(b);
+  }
+  // Wall contacts: owned particles within the skin of a wall, in (id, face) order.
+  std::vector<std::uint32_t> by_id(n);
+  std::iota(by_id.begin(), by_id.end(), 0);
+  std::sort(by_id.begin(), by_id.end(), [&](std::uint32_t a, std::uint32_t b) { return p_.id[a] < p_.id[b]; });
+  wp_.clear();
+  wf_.clear();
+  ws_.clear();
+  for (std::uint32_t i : by_id)
+    for (int f = 0; f < 6; ++f) {
+      if (par_.walls[f].open) continue;
+      const int d = f / 2;
+      const Real gap = (f % 2 == 0) ? p_.x[i][d] - wall_pos_[f] : wall_pos_[f] - p_.x[i][d];
+      if (gap >= 0.5 * p_.d[i] + skin_) continue;
+      wp_.push_back(i);
+      wf_.push_back(static_cast<std::uint8_t>(f));
+      auto it = hist.find(pair_key(p_.id[i], particles::wall_partner(f)));
+      ws_.push_back(it != hist.end() ? it->second : Vec3{0, 0, 0});
+    }
+  memos_.clear();
+  x_build_.assign(p_.x.begin(), p_.x.begin() + n);
+}
+
+void DemSolver::compute_forces(Real dt) {
+  const size_t n = p_.n_owned();
+  const Vec3 g = par_.gravity;
+  for (size_t i = 0; i < n; ++i) {
+    p_.f[i] = {p_.m[i] * g[0], p_.m[i] * g[1], p_.m[i] * g[2]};
+    p_.tq[i] = {0, 0, 0};
+  }
+  const ContactLaw& L = par_.law;
+  for (size_t k = 0; k < pa_.size(); ++k) {
+    const std::uint32_t a = pa_[k], b = pb_[k];
+    const Vec3 dx{p_.x[b][0] - p_.x[a][0], p_.x[b][1] - p_.x[a][1], p_.x[b][2] - p_.x[a][2]};
+    const Real ra = 0.5 * p_.d[a], rb = 0.5 * p_.d[b], rs = ra + rb;
+    const Real r2 = dot(dx, dx);
+    if (r2 >= rs * rs) {
+      ps_[k] = {0, 0, 0};
+      continue;
+    }
+    const Real r = std::sqrt(r2), ir = 1 / r;
+    const Vec3 nv{dx[0] * ir, dx[1] * ir, dx[2] * ir};
+    const Vec3 wsum{ra * p_.w[a][0] + rb * p_.w[b][0], ra * p_.w[a][1] + rb * p_.w[b][1], ra * p_.w[a][2] + rb * p_.w[b][2]};
+    const Vec3 wn = cross(wsum, nv);
+    const Vec3 vrel{p_.v[a][0] - p_.v[b][0] + wn[0], p_.v[a][1] - p_.v[b][1] + wn[1], p_.v[a][2] - p_.v[b][2] + wn[2]};
+    const Real mab = p_.m[a] * p_.m[b] / (p_.m[a] + p_.m[b]);
+    Vec3 ft;
+    const Vec3 F = contact_force(L, mab, nv, rs - r, vrel, ps_[k], dt, ft);
+    const Vec3 t = cross(nv, ft);
+    if (a < n)
+      for (int c = 0; c < 3; ++c) {
+        p_.f[a][c] += F[c];
+        p_.tq[a][c] += ra * t[c];
+      }
+    if (b < n)
+      for (int c = 0; c < 3; ++c) {
+        p_.f[b][c] -= F[c];
+        p_.tq[b][c] += rb * t[c];
+      }
+  }
+  for (size_t k = 0; k < wp_.size(); ++k) {
+    const std::uint32_t a = wp_[k];
+    const int f = wf_[k], d = f / 2;
+    const Real ra = 0.5 * p_.d[a];
+    const Real gap = (f % 2 == 0) ? p_.x[a][d] - wall_pos_[f] : wall_pos_[f] - p_.x[a][d];
+    if (gap >= ra) {
+      ws_[k] = {0, 0, 0};
+      continue;
+    }
+    Vec3 nv{0, 0, 0};  // from the particle to the wall
+    nv[d] = (f % 2 == 0) ? -1 : 1;
+    const Vec3 wn = cross(Vec3{ra * p_.w[a][0], ra * p_.w[a][1], ra * p_.w[a][2]}, nv);
+    const Vec3 vrel{p_.v[a][0] + wn[0], p_.v[a][1] + wn[1], p_.v[a][2] + wn[2]};
+    Vec3 ft;
+    const Vec3 F = contact_force(par_.walls[f].law, p_.m[a], nv, ra - gap, vrel, ws_[k], dt, ft);
+    const Vec3 t = cross(nv, ft);
+    for (int c = 0; c < 3; ++c) {
+      p_.f[a][c] += F[c];
+      p_.tq[a][c] += ra * t[c];
+    }
+  }
+}
+
+void DemSolver::step(Real dt) {
+  if (!ghosts_fresh_) halo_.gather(p_);
+  compute_forces(dt);
+  const size_t n = p_.n_owned();
+  double disp2 = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const Real im = 1 / p_.m[i], iI = 10 / (p_.m[i] * p_.d[i] * p_.d[i]);  // solid sphere: I = m d^2 / 10
+    for (int c = 0; c < 3; ++c) {
+      p_.v[i][c] += dt * p_.f[i][c] * im;
+      p_.x[i][c] += dt * p_.v[i][c];
+      p_.w[i][c] += dt * p_.tq[i][c] * iI;
+    }
+    Real s = 0;
+    for (int c = 0; c < 3; ++c) s += (p_.x[i][c] - x_build_[i][c]) * (p_.x[i][c] - x_build_[i][c]);
+    disp2 = std::max(disp2, s);
+  }
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &disp2, 1, MPI_DOUBLE, MPI_MAX, dec_.comm()));
+  // Two particles approaching each other close the gap by at most twice the largest displacement.
+  if (!std::isfinite(disp2) || 4 * disp2 > skin_ * skin_) {
+    rebuild();
+    ghosts_fresh_ = true;
+  } else {
+    ghosts_fresh_ = false;
+  }
+}
+
+DemStats DemSolver::stats() const {
+  DemStats s;
+  const size_t n = p_.n_owned();
+  double loc[6] = {0, 0, 0, 0, 0, 0};  // kinetic, momentum xyz, mass, max overlap
+  long long cnt[2] = {static_cast<long long>(n), 0};
+  for (size_t i = 0; i < n; ++i) {
+    const Real I = p_.m[i] * p_.d[i] * p_.d[i] / 10;
+    loc[0] += 0.5 * p_.m[i] * dot(p_.v[i], p_.v[i]) + 0.5 * I * dot(p_.w[i], p_.w[i]);
+    for (int c = 0; c < 3; ++c) loc[1 + c] += p_.m[i] * p_.v[i][c];
+    loc[4] += p_.m[i];
+  }
+  double ov = 0;
+  for (size_t k = 0; k < pa_.size(); ++k) {
+    const std::uint32_t a = pa_[k], b = pb_[k];
+    if (a >= n) continue;  // count each pair once: on the rank owning its smaller id
+    Vec3 dx{p_.x[b][0] - p_.x[a][0], p_.x[b][1] - p_.x[a][1], p_.x[b][2] - p_.x[a][2]};
+    const Real o = 0.5 * (p_.d[a] + p_.d[b]) - std::sqrt(dot(dx, dx));
+    if (o > 0) {
+      ++cnt[1];
+      ov = std::max(ov, o / std::min(p_.d[a], p_.d[b]));
+    }
+  }
+  for (size_t k = 0; k < wp_.size(); ++k) {
+    const std::uint32_t a = wp_[k];
+    const int f = wf_[k], d = f / 2;
+    const Real gap = (f % 2 == 0) ? p_.x[a][d] - wall_pos_[f] : wall_pos_[f] - p_.x[a][d];
+    ov = std::max(ov, (0.5 * p_.d[a] - gap) / p_.d[a]);
+  }
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, loc, 5, MPI_DOUBLE, MPI_SUM, dec_.comm()));
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &ov, 1, MPI_DOUBLE, MPI_MAX, dec_.comm()));
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, cnt, 2, MPI_LONG_LONG, MPI_SUM, dec_.comm()));
+  s.count = cnt[0];
+  s.contacts = cnt[1];
+  s.kinetic = loc[0];
+  s.momentum = {loc[1], loc[2], loc[3]};
+  s.mass = loc[4];
+  s.max_overlap = ov;
+  s.removed = removed_;
+  s.rebuilds = rebuilds_;
+  s.migrated = migrated_;
+  return s;
+}
+
+size_t DemSolver::bytes() const {
+  return p_.bytes() + (pa_.capacity() + pb_.capacity() + wp_.capacity()) * 4 + (ps_.capacity() + ws_.capacity() +
+         x_build_.capacity()) * sizeof(Vec3) + wf_.capacity();
+}
+
+}  // namespace cfddem::dem

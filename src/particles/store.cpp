@@ -1,0 +1,64 @@
+#include "cfddem/particles/store.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace cfddem::particles {
+
+void ParticleStore::add_owned(Id pid, const Vec3& pos, const Vec3& vel, Real diameter, Real density, Real temp,
+                              Real heat_capacity) {
+  if (n_ghost() != 0) throw std::logic_error("ParticleStore::add_owned with ghosts present");
+  id.push_back(pid);
+  x.push_back(pos);
+  v.push_back(vel);
+  w.push_back({0, 0, 0});
+  d.push_back(diameter);
+  m.push_back(density * M_PI * diameter * diameter * diameter / 6);
+  f.push_back({0, 0, 0});
+  tq.push_back({0, 0, 0});
+  if (thermal_) {
+    T.push_back(temp);
+    cp.push_back(heat_capacity);
+  }
+  n_owned_ = id.size();
+}
+
+void ParticleStore::resize(size_t n) {
+  id.resize(n);
+  x.resize(n);
+  v.resize(n);
+  w.resize(n);
+  d.resize(n);
+  m.resize(n);
+  f.resize(n);
+  tq.resize(n);
+  if (thermal_) {
+    T.resize(n);
+    cp.resize(n);
+  }
+  if (n_owned_ > n) n_owned_ = n;
+}
+
+void ParticleStore::move(size_t src, size_t dst) {
+  id[dst] = id[src];
+  x[dst] = x[src];
+  v[dst] = v[src];
+  w[dst] = w[src];
+  d[dst] = d[src];
+  m[dst] = m[src];
+  f[dst] = f[src];
+  tq[dst] = tq[src];
+  if (thermal_) {
+    T[dst] = T[src];
+    cp[dst] = cp[src];
+  }
+}
+
+size_t ParticleStore::bytes() const {
+  size_t b = id.capacity() * sizeof(Id) + (x.capacity() + v.capacity() + w.capacity() + f.capacity() +
+                                           tq.capacity()) * sizeof(Vec3) +
+             (d.capacity() + m.capacity() + T.capacity() + cp.capacity()) * sizeof(Real);
+  return b;
+}
+
+}  // namespace cfddem::particles
