@@ -186,3 +186,89 @@ TEST(Dem, RestingParticleAndColumnReachStaticOverlaps) {
   if (test::rank_of(PETSC_COMM_WORLD) == 0)
     std::printf("  static overlaps: single %.4e m (m g/k_n %.4e m), column max rel. error %.1e\n", 0.5 * kD - single.x[2], d1, worst);
 }
+
+TEST(Dem, MigrationInEveryDirectionConservesCountMassMomentum) {
+  auto par = test::glass_params(0.9, 0.33, 0.3, {0, 0, 0});
+  auto W = test::make_dem(PETSC_COMM_WORLD, {0.1, 0.1, 0.1}, {8, 8, 8}, par);
+  auto& dem = *W.dem;
+  // 5^3 particles around the centre, each flying along one of the 26 face, edge and corner directions
+  dem::Species sp;
+  sp.diameters = {kD};
+  sp.density = kRho;
+  dem::insert_lattice(*W.dec, dem.particles(), sp, {0.03, 0.03, 0.03}, {0.072, 0.072, 0.072}, 4 * kD, 0);
+  auto& p = dem.particles();
+  for (size_t i = 0; i < p.n_owned(); ++i) {
+    const int k = static_cast<int>(p.id[i] % 26), code = k < 13 ? k : k + 1;  // skip (0, 0, 0)
+    Vec3 dir{static_cast<Real>(code % 3 - 1), static_cast<Real>((code / 3) % 3 - 1), static_cast<Real>(code / 9 - 1)};
+    const Real norm = std::sqrt(dem::dot(dir, dir));
+    for (int c = 0; c < 3; ++c) p.v[i][c] = 2.0 * dir[c] / norm;
+  }
+  dem.setup();
+  const auto s0 = dem.stats();
+  EXPECT_EQ(s0.count, 125);
+  const double dt = dem.collision_time() / 20;
+  for (int s = 0; s < 1700; ++s) dem.step(dt);  // 2 m/s for 1700 dt: 15 mm, across the rank cuts at 50 mm, short of the walls
+  const auto s1 = dem.stats();
+  int size;
+  MPI_Comm_size(PETSC_COMM_WORLD, &size);
+  if (size > 1) EXPECT_GT(s1.migrated, 20);
+  EXPECT_EQ(s1.count, s0.count);
+  EXPECT_NEAR(s1.mass, s0.mass, 1e-14 * s0.mass);
+  const double pscale = s0.mass * 2.0;
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(s1.momentum[c], s0.momentum[c], 1e-13 * pscale);
+  if (test::rank_of(PETSC_COMM_WORLD) == 0)
+    std::printf("  migration: %lld particles, %lld sent between ranks, %lld rebuilds, |dp| %.1e of m v\n", s1.count,
+                s1.migrated, s1.rebuilds,
+                std::max({std::abs(s1.momentum[0] - s0.momentum[0]), std::abs(s1.momentum[1] - s0.momentum[1]),
+                          std::abs(s1.momentum[2] - s0.momentum[2])}) / pscale);
+}
+
+namespace {
+
+// Particles rained onto the floor with a sideways velocity: they collide, pile up and slide across the
+// rank boundaries in contact with the floor and with each other (contact histories must move with them).
+std::map<particles::Id, test::PState> rain(MPI_Comm comm, int steps, dem::DemStats* stats) {
+  auto par = test::glass_params(0.9, 0.33, 0.3, {0, 0, -9.81});
+  par.law = dem::ContactLaw::make(700, 0.9, 0.33, 0.3);  // softer than glass: fewer steps to land
+  for (auto& w : par.walls) w.law = par.law;
+  auto W = test::make_dem(comm, {0.06, 0.012, 0.03}, {12, 2, 6}, par);
+  auto& dem = *W.dem;
+  dem::Species sp;
+  sp.diameters = {0.0018, 0.002, 0.0024};
+  sp.fractions = {0.3, 0.4, 0.3};
+  sp.density = kRho;
+  sp.velocity = {0.3, 0, -0.2};
+  dem::insert_random(*W.dec, dem.particles(), sp, {0, 0, 0.001}, {0.06, 0.012, 0.02}, 400, 42, 0, "test");
+  dem.setup();
+  const double dt = dem.collision_time() / 20;
+  for (int s = 0; s < steps; ++s) dem.step(dt);
+  if (stats) *stats = dem.stats();
+  return test::gather_all(dem, comm);
+}
+
+}  // namespace
+
+TEST(Dem, SameRunOnAllRanksAndOnOneAgreesToRoundOff) {
+  dem::DemStats sN, s1;
+  const int steps = 8000;
+  auto all = rain(PETSC_COMM_WORLD, steps, &sN);
+  std::map<particles::Id, test::PState> one;
+  if (test::rank_of(PETSC_COMM_WORLD) == 0) one = rain(PETSC_COMM_SELF, steps, &s1);
+  if (test::rank_of(PETSC_COMM_WORLD) == 0) {
+    ASSERT_EQ(all.size(), 400u);
+    ASSERT_EQ(one.size(), 400u);
+    double dx = 0, dv = 0;
+    for (auto& [id, a] : all) {
+      const auto& b = one.at(id);
+      for (int c = 0; c < 3; ++c) {
+        dx = std::max(dx, std::abs(a.x[c] - b.x[c]));
+        dv = std::max(dv, std::abs(a.v[c] - b.v[c]));
+      }
+    }
+    std::printf("  1 vs N ranks after %d steps (%lld contacts, %lld sent between ranks): max |dx| %.1e m, |dv| %.1e m/s\n",
+                steps, sN.contacts, sN.migrated, dx, dv);
+    EXPECT_GT(sN.contacts, 100);
+    EXPECT_LT(dx, 1e-12);
+    EXPECT_LT(dv, 1e-10);
+  }
+}
