@@ -6,10 +6,17 @@ target_link_libraries(cfddem_tests PRIVATE cfddem_app GTest::gtest)
 # Every MPI test binary runs at 1, 2 and 4 ranks (4 oversubscribes a 2-core machine).
 foreach(np 1 2 4)
   add_test(NAME mpi_np${np}
-           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} --oversubscribe $<TARGET_FILE:cfddem_tests>)
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} --oversubscribe $<TARGET_FILE:cfddem_tests>
+                   --gtest_filter=-*Slow.*)
   set_tests_properties(mpi_np${np} PROPERTIES PROCESSORS ${np} TIMEOUT 1200
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
 endforeach()
+
+# Long runs (tens of seconds), once at 2 ranks.
+add_test(NAME dem_settled_bed_np2
+         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe $<TARGET_FILE:cfddem_tests> --gtest_filter=DemSlow.*)
+set_tests_properties(dem_settled_bed_np2 PROPERTIES PROCESSORS 2 TIMEOUT 1200
+  ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
 
 # The command line: bad input stops with the message, --check prints the resolved case, docs are current.
 add_test(NAME cli_bad_key COMMAND cfddem --check ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_key.yaml)

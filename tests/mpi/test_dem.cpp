@@ -272,3 +272,43 @@ TEST(Dem, SameRunOnAllRanksAndOnOneAgreesToRoundOff) {
     EXPECT_LT(dv, 1e-10);
   }
 }
+
+// About 10,000 glass spheres of 2 mm inserted at random into the paper's pseudo-2-D box (0.21 m x 0.015 m)
+// settle under gravity: the kinetic energy decays to rest, none is lost and the largest overlap stays
+// below 1 % of d. Registered as its own ctest at 2 ranks (it takes tens of seconds).
+TEST(DemSlow, SettledBedComesToRestWithSmallOverlaps) {
+  auto par = test::glass_params(0.5, 0.33, 0.3, {0, 0, -9.81});
+  auto W = test::make_dem(PETSC_COMM_WORLD, {0.21, 0.015, 0.1}, {42, 3, 20}, par);
+  auto& dem = *W.dem;
+  dem::Species sp;
+  sp.diameters = {kD};
+  sp.density = kRho;
+  const long long N = 10000;
+  dem::insert_random(*W.dec, dem.particles(), sp, {0, 0, 0}, {0.21, 0.015, 0.065}, N, 7, 0, "test");
+  dem.setup();
+  const double dt = dem.collision_time() / 10;
+  double ke_max = 0, ke = 0, max_overlap = 0;
+  const double t_end = 0.4;
+  const int steps = static_cast<int>(t_end / dt);
+  const double w0 = MPI_Wtime();
+  for (int s = 1; s <= steps; ++s) {
+    dem.step(dt);
+    if (s % 500 == 0 || s == steps) {
+      const auto st = dem.stats();
+      ke = st.kinetic;
+      ke_max = std::max(ke_max, ke);
+      max_overlap = std::max(max_overlap, st.max_overlap);
+    }
+  }
+  const auto st = dem.stats();
+  const double pe_scale = N * kMass * 9.81 * kD;  // every particle dropping by one diameter
+  if (test::rank_of(PETSC_COMM_WORLD) == 0)
+    std::printf("  settled bed: %lld particles after %.2f s (%d steps, %.1f s wall): KE %.2e J (peak %.2e J, m g d N %.2e J), "
+                "max overlap %.2e d, %lld contacts\n", st.count, t_end, steps, MPI_Wtime() - w0, ke, ke_max, pe_scale,
+                max_overlap, st.contacts);
+  EXPECT_EQ(st.count, N);
+  EXPECT_EQ(st.removed, 0);
+  EXPECT_LT(ke, 1e-6 * pe_scale);
+  EXPECT_LT(max_overlap, 0.01);
+  EXPECT_GT(st.contacts, 2 * N);  // a packed bed, not a gas
+}
