@@ -46,11 +46,11 @@ cfddem_module(grid   SOURCES src/grid/grid.cpp DEPS cfddem_config)
 cfddem_module(bc     SOURCES src/bc/boundaries.cpp DEPS cfddem_grid)
 cfddem_module(gas    SOURCES src/gas/gas_solver.cpp src/gas/pressure.cpp src/gas/properties.cpp src/gas/porous.cpp
                      DEPS cfddem_bc)
-cfddem_module(io     SOURCES src/io/snapshot.cpp DEPS cfddem_gas HDF5::HDF5)
-cfddem_module(diag   SOURCES src/diag/monitors.cpp DEPS cfddem_gas)
 cfddem_module(particles SOURCES src/particles/store.cpp DEPS cfddem_core)
 cfddem_module(comm   SOURCES src/comm/decomposition.cpp src/comm/exchange.cpp DEPS cfddem_particles)
 cfddem_module(dem    SOURCES src/dem/dem_solver.cpp src/dem/insertion.cpp DEPS cfddem_comm)
+cfddem_module(io     SOURCES src/io/snapshot.cpp DEPS cfddem_gas cfddem_dem HDF5::HDF5)
+cfddem_module(diag   SOURCES src/diag/monitors.cpp DEPS cfddem_gas)
 cfddem_module(app    SOURCES src/app/simulation.cpp src/app/cli.cpp DEPS cfddem_io cfddem_diag cfddem_dem)
 
 add_executable(cfddem src/main.cpp)

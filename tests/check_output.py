@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Runs a tiny case on 2 ranks and checks that every HDF5 path the XDMF names exists with the shape the
-XDMF declares, and that the monitors CSV has its columns. Usage: check_output.py CFDDEM WORKDIR"""
+"""Runs a tiny case with particles on 2 ranks and checks that every HDF5 path the XDMF files (gas and
+particles) name exists with the shape they declare, that the monitors CSV has its columns, and that the
+particles fell freely by g t^2/2. Usage: check_output.py CFDDEM WORKDIR"""
 import os, subprocess, sys, xml.etree.ElementTree as ET
 import h5py, numpy as np
 
@@ -15,6 +16,11 @@ boundaries:
   z_max: {type: outlet}
 time: {end: 0.02, dt: 0.005}
 output: {directory: %s/out, interval: 0.01}
+particles:
+  groups:
+    - {diameter: 0.004, density: 2500, insert: lattice, spacing: 0.01,
+       region: {min: [0.01, 0.005, 0.08], max: [0.09, 0.015, 0.15]}}
+  contact: {k_n: 1000}
 """ % work)
 mpirun = os.environ.get("MPIEXEC", "mpirun")
 subprocess.run([mpirun, "-np", "2", "--oversubscribe", exe, case], check=True)
@@ -40,4 +46,24 @@ with h5py.File(os.path.join(work, "out", "fields_000002.h5"), "r") as h:
     assert T.max() > 300.0 and T.max() <= 350.0 + 1e-9, T.max()
 header = open(os.path.join(work, "out", "monitors.csv")).readline().strip().split(",")
 assert header[:5] == ["time_s", "step", "dt_s", "mass_kg", "energy_J"], header
-print(f"output ok: {len(steps)} snapshots, {n} datasets match the XDMF")
+proot = ET.parse(os.path.join(work, "out", "particles.xdmf")).getroot()
+psteps = proot.findall(".//Grid[@GridType='Uniform']")
+assert len(psteps) == 3, f"expected 3 particle snapshots, found {len(psteps)}"
+zmean = []
+for g in psteps:
+    npart = int(g.find("Topology").get("NumberOfElements"))
+    for item in g.findall(".//DataItem"):
+        fname, path = item.text.strip().split(":")
+        dims = tuple(int(x) for x in item.get("Dimensions").split())
+        with h5py.File(os.path.join(work, "out", fname), "r") as h:
+            assert path in h, f"{fname} has no {path}"
+            assert h[path].shape == dims and dims[0] == npart, f"{fname}:{path} has shape {h[path].shape}, XDMF says {dims}"
+            n += 1
+    fname = g.find("Geometry/DataItem").text.strip().split(":")[0]
+    with h5py.File(os.path.join(work, "out", fname), "r") as h:
+        ids = np.sort(h["particles/id"][...])
+        assert np.array_equal(ids, np.arange(npart)), "particle ids are not 0..N-1 exactly once"
+        zmean.append(h["particles/position"][:, 2].mean())
+drop = zmean[0] - zmean[-1]
+assert abs(drop - 0.5 * 9.81 * 0.02**2) < 1e-5, f"particles fell {drop} m in 0.02 s, free fall gives {0.5 * 9.81 * 0.02**2}"
+print(f"output ok: {len(steps)} snapshots, {n} datasets match the XDMF files; {npart} particles fell {drop:.4e} m")

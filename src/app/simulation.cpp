@@ -3,16 +3,82 @@
 #include <cmath>
 
 #include "cfddem/core/log.hpp"
+#include "cfddem/dem/insertion.hpp"
 
 namespace cfddem::app {
+
+namespace {
+
+// The DEM's parameters from the case: k_n from the collision time if asked, walls inheriting the
+// particle-particle coefficients, outlet faces open.
+dem::DemParams dem_params(const config::CaseConfig& cfg) {
+  const auto& pc = cfg.particles;
+  Real m_min = 1e300;
+  for (const auto& g : pc.groups) m_min = std::min(m_min, g.density * M_PI * std::pow(g.diameter, 3) / 6);
+  Real k_n = pc.contact.k_n;
+  if (k_n <= 0) {
+    const Real le = std::log(pc.contact.e_n);
+    k_n = (m_min / 2) * (M_PI * M_PI + le * le) / (pc.contact.collision_time * pc.contact.collision_time);
+  }
+  dem::DemParams p;
+  p.law = dem::ContactLaw::make(k_n, pc.contact.e_n, pc.contact.beta_0, pc.contact.mu_f);
+  for (int f = 0; f < 6; ++f) {
+    const auto& w = pc.walls[f];
+    p.walls[f].open = cfg.boundaries.faces[f].kind == config::FaceKind::Outlet;
+    p.walls[f].law = dem::ContactLaw::make(k_n, w.e_n > 0 ? w.e_n : pc.contact.e_n, w.beta_0 >= 0 ? w.beta_0 : pc.contact.beta_0,
+                                           w.mu_f >= 0 ? w.mu_f : pc.contact.mu_f);
+  }
+  p.gravity = cfg.gravity;
+  p.skin = pc.skin;
+  return p;
+}
+
+}  // namespace
 
 Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions opt)
     : comm_(comm), cfg_(cfg), opt_(opt) {
   grid_ = std::make_unique<grid::Grid>(comm, cfg_.domain, cfg_.grid);
   gas_ = std::make_unique<gas::GasSolver>(*grid_, cfg_);
   gas_->initialize();
+  if (!cfg_.particles.groups.empty()) {
+    dec_ = std::make_unique<comm::Decomposition>(comm, grid_->rank_cuts());
+    dem_ = std::make_unique<dem::DemSolver>(*dec_, dem_params(cfg_));
+    particles::Id next = 0;
+    for (size_t k = 0; k < cfg_.particles.groups.size(); ++k) {
+      const auto& g = cfg_.particles.groups[k];
+      dem::Species sp;
+      sp.diameters = {g.diameter};
+      sp.density = g.density;
+      sp.heat_capacity = g.heat_capacity;
+      sp.temperature = g.temperature;
+      sp.velocity = g.velocity;
+      const std::string key = format("particles.groups[%d]", static_cast<int>(k));
+      if (g.insert == config::Insertion::Lattice) {
+        next += dem::insert_lattice(*dec_, dem_->particles(), sp, g.region.lo, g.region.hi,
+                                    g.spacing > 0 ? g.spacing : g.diameter, next);
+      } else {
+        long long n = g.count;
+        if (n == 0) {
+          Real vol = 1;
+          for (int d = 0; d < 3; ++d) vol *= g.region.hi[d] - g.region.lo[d];
+          n = std::llround(g.solids_fraction * vol / (M_PI * std::pow(g.diameter, 3) / 6));
+        }
+        next += dem::insert_random(*dec_, dem_->particles(), sp, g.region.lo, g.region.hi, n,
+                                   static_cast<std::uint64_t>(g.seed), next, key);
+      }
+    }
+    dem_->setup();
+    const Real tc = dem_->collision_time();
+    dem_dt_ = cfg_.particles.dt > 0 ? cfg_.particles.dt : cfg_.particles.dt_fraction * tc;
+    if (dem_dt_ > tc / 3)
+      throw InputError(format("%s: particles.dt = %.3e s is more than a third of the collision time t_c = %.3e s; "
+                              "contacts would not be resolved (allowed: dt <= t_c/3, advised: dt <= t_c/10)",
+                              cfg_.file.c_str(), dem_dt_, tc));
+    if (dem_dt_ > tc / 10)
+      log0(comm, format("warning: particles.dt = %.3e s exceeds t_c/10 = %.3e s; restitution will be inaccurate\n", dem_dt_, tc / 10));
+  }
   if (opt_.write_output) {
-    snap_ = std::make_unique<io::SnapshotWriter>(*gas_, cfg_.output.directory);
+    snap_ = std::make_unique<io::SnapshotWriter>(*gas_, cfg_.output.directory, dem_.get());
     mon_ = std::make_unique<diag::Monitors>(*gas_, cfg_.output);
   }
 }
@@ -31,6 +97,11 @@ RunSummary Simulation::run(Real t_stop) {
                        CFDDEM_VERSION, cfg_.title.empty() ? cfg_.file.c_str() : cfg_.title.c_str(),
                        static_cast<int>(n[0]), static_cast<int>(n[1]), static_cast<int>(n[2]),
                        grid_->global_cells(), size, size > 1 ? "s" : "", static_cast<int>(gas_->pressure_levels())));
+    if (dem_) {
+      const auto st = dem_->stats();
+      log0(comm_, format("  particles: %lld, collision time %.3e s, DEM dt %.3e s, skin %.3e m\n", st.count,
+                         dem_->collision_time(), dem_dt_, dem_->skin()));
+    }
   }
   const Real out_dt = cfg_.output.interval, mon_dt = cfg_.output.monitor_interval;
   Real next_out = out_dt > 0 ? t_ + out_dt : 1e300;
@@ -59,6 +130,12 @@ RunSummary Simulation::run(Real t_stop) {
       last_limit = lim.limit;
     }
     gas::StepInfo info = gas_->step(t_, dt);
+    if (dem_) {
+      // DEM sub-steps: as many equal steps as its own limit needs to cover the flow step.
+      const long long nsub = std::max(1LL, static_cast<long long>(std::ceil(dt / dem_dt_ * (1 - 1e-12))));
+      for (long long k = 0; k < nsub; ++k) dem_->step(dt / nsub);
+      sum.dem_steps += nsub;
+    }
     t_ += dt;
     ++step_;
     ++sum.steps;
@@ -69,12 +146,20 @@ RunSummary Simulation::run(Real t_stop) {
       next_out += out_dt;
     }
     const double now = wall_time();
-    if (opt_.progress && (now - last_progress >= cfg_.output.progress_seconds || t_ >= t_end - eps_t)) {
+    // Rank 0's clock decides, so that the collective particle statistics are called on every rank or none.
+    int show = opt_.progress && (now - last_progress >= cfg_.output.progress_seconds || t_ >= t_end - eps_t);
+    if (dem_) CFD_MPI(MPI_Bcast(&show, 1, MPI_INT, 0, comm_));
+    if (show) {
       const double el = now - w0;
       const double frac = t_ / t_end;
-      log0(comm_, format("t = %.5e s  step %d  dt = %.3e s  outer %d  KSP %d  wall %.1f s  left ~%.1f s\n", t_,
+      std::string dem_part;
+      if (dem_) {
+        const auto st = dem_->stats();
+        dem_part = format("  particles %lld (KE %.3e J, max overlap %.2e d)", st.count, st.kinetic, st.max_overlap);
+      }
+      log0(comm_, format("t = %.5e s  step %d  dt = %.3e s  outer %d  KSP %d%s  wall %.1f s  left ~%.1f s\n", t_,
                          static_cast<int>(step_), dt, static_cast<int>(info.outer), static_cast<int>(info.ksp_its),
-                         el, frac > 0 ? el * (1 - frac) / frac : 0.0));
+                         dem_part.c_str(), el, frac > 0 ? el * (1 - frac) / frac : 0.0));
       last_progress = now;
     }
   }

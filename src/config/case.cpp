@@ -156,9 +156,55 @@ void declare(Section& s, CaseConfig& cfg) {
     });
   }, "plane-average profiles, written to profile_<field>_<axis>.csv at each monitor time");
 
+  Section& par = s.section("particles", "the particle phase (soft-sphere DEM); no groups: no particles at all");
+  par.list<ParticleGroup>("groups", cfg.particles.groups, [](Section& g, ParticleGroup& q) {
+    g.real("diameter", q.diameter).def(0.002).gt(0).unit("m").help("particle diameter");
+    g.real("density", q.density).def(2500).gt(0).unit("kg/m^3").help("particle density");
+    g.real("heat_capacity", q.heat_capacity).def(840).gt(0).unit("J/(kg K)").help("particle specific heat");
+    g.real("temperature", q.temperature).def(300).gt(0).unit("K").help("initial particle temperature");
+    g.vec3("velocity", q.velocity).def({0, 0, 0}).unit("m/s").help("initial particle velocity");
+    g.choice("insert", q.insert, {{"random", Insertion::Random}, {"lattice", Insertion::Lattice}}).def(Insertion::Random)
+        .help("random: non-overlapping random positions (then let them settle); lattice: a simple cubic lattice");
+    declare_box(g.section("region", "where the particle centres are placed"), q.region, "region");
+    g.integer("count", q.count).def(0).ge(0).help("random: number of particles");
+    g.real("solids_fraction", q.solids_fraction).def(0).ge(0).le(0.3).help("random: particle volume over region volume, instead of count");
+    g.real("spacing", q.spacing).def(0).ge(0).unit("m").help("lattice: distance between centres; 0: the diameter");
+    g.integer("seed", q.seed).def(1).ge(0).help("random: seed (the result does not depend on the rank count)");
+    g.check([&q](const Checker& c) {
+      if (q.insert == Insertion::Random)
+        c.require((q.count > 0) != (q.solids_fraction > 0), "count", "random insertion needs exactly one of count and solids_fraction");
+      c.require(q.spacing == 0 || q.spacing >= q.diameter, "spacing", "lattice spacing must be at least the diameter");
+    });
+  }, "particle groups, each inserted in its own region at the start");
+  Section& con = par.section("contact", "linear spring-dashpot contacts (formulas.md): particle-particle, and walls by default");
+  con.real("k_n", cfg.particles.contact.k_n).def(0).ge(0).unit("N/m").help("normal stiffness; 0: from collision_time");
+  con.real("collision_time", cfg.particles.contact.collision_time).def(0).ge(0).unit("s").help("contact duration of two particles of the lightest group, instead of k_n");
+  con.real("e_n", cfg.particles.contact.e_n).def(0.9).gt(0).le(1).help("normal restitution coefficient");
+  con.real("beta_0", cfg.particles.contact.beta_0).def(0.33).ge(0).le(1).help("tangential restitution coefficient");
+  con.real("mu_f", cfg.particles.contact.mu_f).def(0.1).ge(0).help("Coulomb friction coefficient");
+  Section& pw = par.section("walls", "the six box faces as particle walls (outlet faces are open: particles leaving are removed and counted)");
+  for (int f = 0; f < 6; ++f) {
+    Section& w = pw.section(kFaceNames[f], std::string("contact with the wall at ") + kFaceNames[f]);
+    w.real("e_n", cfg.particles.walls[f].e_n).def(-1).le(1).help("normal restitution; < 0: as particle-particle");
+    w.real("beta_0", cfg.particles.walls[f].beta_0).def(-1).le(1).help("tangential restitution; < 0: as particle-particle");
+    w.real("mu_f", cfg.particles.walls[f].mu_f).def(-1).help("friction coefficient; < 0: as particle-particle");
+  }
+  par.real("skin", cfg.particles.skin).def(0).ge(0).unit("m").help("Verlet skin of the neighbour lists; 0: a tenth of the largest diameter");
+  par.real("dt", cfg.particles.dt).def(0).ge(0).unit("s").help("DEM time step; 0: dt_fraction times the collision time");
+  par.real("dt_fraction", cfg.particles.dt_fraction).def(0.05).gt(0).help("DEM time step over collision time (a warning above 0.1, an error above 1/3)");
+  par.check([&cfg](const Checker& c) {
+    if (cfg.particles.groups.empty()) return;
+    c.require((cfg.particles.contact.k_n > 0) != (cfg.particles.contact.collision_time > 0), "contact",
+              "particles.contact needs exactly one of k_n and collision_time");
+  });
+
   s.string_map("petsc", cfg.petsc, "PETSc options (without the leading '-'), e.g. ksp_monitor: \"\"; the command line wins");
 
   s.check([&cfg](const Checker& c) {
+    if (!cfg.particles.groups.empty())
+      for (int f = 0; f < 6; ++f)
+        if (cfg.boundaries.faces[f].kind == FaceKind::Periodic)
+          c.fail("particles", "particles with periodic boundaries are not supported yet (boundaries." + std::string(kFaceNames[f]) + ")");
     if (cfg.gas.model == GasModel::Incompressible && cfg.gas.heat_source != 0)
       c.fail("gas", "gas.heat_source needs the compressible model (an incompressible gas cannot expand)");
   });

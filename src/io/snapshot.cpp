@@ -32,8 +32,8 @@ void commit_file(MPI_Comm comm, const std::string& tmp, const std::string& final
   if (!ok) throw Error("cannot rename " + tmp + " to " + final_path);
 }
 
-SnapshotWriter::SnapshotWriter(gas::GasSolver& gas, const std::string& directory)
-    : gas_(gas), dir_(directory), xdmf_(directory + "/fields.xdmf") {
+SnapshotWriter::SnapshotWriter(gas::GasSolver& gas, const std::string& directory, const dem::DemSolver* dem)
+    : gas_(gas), dem_(dem), dir_(directory), xdmf_(directory + "/fields.xdmf") {
   make_directory(gas.grid().comm(), dir_);
   CFD_PETSC(DMCreateGlobalVector(gas.grid().da3(), &vel_));
   CFD_PETSC(PetscObjectSetName(reinterpret_cast<PetscObject>(vel_), "velocity"));
@@ -57,6 +57,7 @@ void SnapshotWriter::write(Real t, Int step) {
   if (gas_.energy()) put(gas_.T());
   gas_.cell_velocity(vel_);
   CFD_PETSC(VecView(vel_, v));
+  if (dem_) write_particles(v);
   double time = t;
   PetscInt st = step;
   CFD_PETSC(PetscViewerHDF5WriteAttribute(v, "/", "time", PETSC_DOUBLE, &time));
@@ -66,6 +67,66 @@ void SnapshotWriter::write(Real t, Int step) {
   files_.push_back(name);
   times_.push_back(t);
   write_xdmf();
+  if (dem_) write_particles_xdmf();
+}
+
+// Owned particles of all ranks, rank after rank, as datasets of /particles: id (float64, exact below
+// 2^53), position, velocity, omega (N x 3), diameter, temperature (thermal cases).
+void SnapshotWriter::write_particles(PetscViewer v) {
+  const auto& p = dem_->particles();
+  const PetscInt n = static_cast<PetscInt>(p.n_owned());
+  long long total = n;
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &total, 1, MPI_LONG_LONG, MPI_SUM, gas_.grid().comm()));
+  counts_.push_back(total);
+  if (total == 0) return;
+  CFD_PETSC(PetscViewerHDF5PushGroup(v, "/particles"));
+  auto put = [&](const char* name, int bs, const Real* data) {
+    Vec x;
+    CFD_PETSC(VecCreateMPIWithArray(gas_.grid().comm(), bs, bs * n, PETSC_DETERMINE, data, &x));
+    CFD_PETSC(PetscObjectSetName(reinterpret_cast<PetscObject>(x), name));
+    CFD_PETSC(VecView(x, v));
+    CFD_PETSC(VecDestroy(&x));
+  };
+  std::vector<Real> ids(p.id.begin(), p.id.begin() + n);
+  put("id", 1, ids.data());
+  auto vec3 = [&](const std::vector<Vec3>& a) { return a.empty() ? nullptr : a[0].data(); };
+  put("position", 3, vec3(p.x));
+  put("velocity", 3, vec3(p.v));
+  put("omega", 3, vec3(p.w));
+  put("diameter", 1, p.d.data());
+  if (p.thermal()) put("temperature", 1, p.T.data());
+  CFD_PETSC(PetscViewerHDF5PopGroup(v));
+}
+
+void SnapshotWriter::write_particles_xdmf() const {
+  int rank = 0;
+  MPI_Comm_rank(gas_.grid().comm(), &rank);
+  const std::string path = dir_ + "/particles.xdmf", tmp = path + ".tmp";
+  if (rank == 0) {
+    std::ofstream x(tmp);
+    x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+      << "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    for (size_t s = 0; s < files_.size(); ++s) {
+      const long long n = counts_[s];
+      if (n == 0) continue;
+      auto item = [&](const char* name, int comps) {
+        return format("     <DataItem Dimensions=\"%lld%s\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">%s:/particles/%s</DataItem>\n",
+                      n, comps == 3 ? " 3" : "", files_[s].c_str(), name);
+      };
+      x << "   <Grid Name=\"p" << s << "\" GridType=\"Uniform\">\n"
+        << "    <Time Value=\"" << format("%.10g", times_[s]) << "\"/>\n"
+        << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\"/>\n"
+        << "    <Geometry GeometryType=\"XYZ\">\n" << item("position", 3) << "    </Geometry>\n";
+      std::vector<std::pair<const char*, int>> attrs = {{"id", 1}, {"diameter", 1}, {"velocity", 3}, {"omega", 3}};
+      if (dem_->particles().thermal()) attrs.push_back({"temperature", 1});
+      for (auto& [name, comps] : attrs)
+        x << "    <Attribute Name=\"" << name << "\" AttributeType=\"" << (comps == 3 ? "Vector" : "Scalar")
+          << "\" Center=\"Node\">\n" << item(name, comps) << "    </Attribute>\n";
+      x << "   </Grid>\n";
+    }
+    x << "  </Grid>\n </Domain>\n</Xdmf>\n";
+  }
+  commit_file(gas_.grid().comm(), tmp, path);
 }
 
 void SnapshotWriter::write_xdmf() const {

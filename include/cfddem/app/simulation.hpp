@@ -2,6 +2,7 @@
 #pragma once
 #include <memory>
 
+#include "cfddem/dem/dem_solver.hpp"
 #include "cfddem/diag/monitors.hpp"
 #include "cfddem/io/snapshot.hpp"
 
@@ -13,6 +14,7 @@ struct RunSummary {
   double wall_seconds = 0;
   Int ksp_its = 0;
   Real max_mass_residual = 0;
+  long long dem_steps = 0;
 };
 
 struct RunOptions {
@@ -28,6 +30,7 @@ class Simulation {
   // Runs to time.end (or to t_stop if smaller). Collective.
   RunSummary run(Real t_stop = -1);
   gas::GasSolver& gas() { return *gas_; }
+  dem::DemSolver* dem() { return dem_.get(); }  // null without particles
   const grid::Grid& grid() const { return *grid_; }
   Real time() const { return t_; }
 
@@ -37,6 +40,9 @@ class Simulation {
   RunOptions opt_;
   std::unique_ptr<grid::Grid> grid_;
   std::unique_ptr<gas::GasSolver> gas_;
+  std::unique_ptr<comm::Decomposition> dec_;
+  std::unique_ptr<dem::DemSolver> dem_;
+  Real dem_dt_ = 0;  // largest DEM step allowed [s]
   std::unique_ptr<io::SnapshotWriter> snap_;
   std::unique_ptr<diag::Monitors> mon_;
   Real t_ = 0;

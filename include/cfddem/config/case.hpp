@@ -143,6 +143,40 @@ struct OutputConfig {
   std::vector<Profile> profiles;
 };
 
+// Particle-phase contact parameters (formulas.md): k_n given, or derived from a collision time.
+struct ContactConfig {
+  Real k_n = 0;             // normal stiffness [N/m]; 0: from collision_time
+  Real collision_time = 0;  // contact duration of two particles of the smallest kind [s]
+  Real e_n = 0.9;           // normal restitution [-]
+  Real beta_0 = 0.33;       // tangential restitution [-]
+  Real mu_f = 0.1;          // Coulomb friction [-]
+};
+struct WallContact {  // < 0: as particle-particle
+  Real e_n = -1, beta_0 = -1, mu_f = -1;
+};
+enum class Insertion { Lattice, Random };
+struct ParticleGroup {
+  Real diameter = 0.002;      // [m]
+  Real density = 2500;        // [kg/m^3]
+  Real heat_capacity = 840;   // [J/(kg K)]
+  Real temperature = 300;     // [K]
+  Vec3 velocity{0, 0, 0};     // [m/s]
+  Insertion insert = Insertion::Random;
+  Box region;                 // where the centres go [m]
+  Int count = 0;              // random: number of particles
+  Real solids_fraction = 0;   // random: instead of count, particle volume / region volume [-]
+  Real spacing = 0;           // lattice: centre distance [m]; 0: the diameter
+  Int seed = 1;               // random: generator seed
+};
+struct ParticlesConfig {
+  std::vector<ParticleGroup> groups;  // none: no particle phase at all
+  ContactConfig contact;
+  std::array<WallContact, 6> walls;
+  Real skin = 0;            // Verlet skin [m]; 0: a tenth of the largest diameter
+  Real dt = 0;              // DEM step [s]; 0: dt_fraction t_c
+  Real dt_fraction = 0.05;  // DEM step as a fraction of the collision time [-]
+};
+
 struct CaseConfig {
   std::string file;  // where it came from
   std::string title;
@@ -156,6 +190,7 @@ struct CaseConfig {
   TimeConfig time;
   SolverConfig solver;
   OutputConfig output;
+  ParticlesConfig particles;
   std::vector<std::pair<std::string, std::string>> petsc;
 };
 

@@ -6,14 +6,16 @@
 #include <string>
 #include <vector>
 
+#include "cfddem/dem/dem_solver.hpp"
 #include "cfddem/gas/gas_solver.hpp"
 
 namespace cfddem::io {
 
 class SnapshotWriter {
  public:
-  // Collective. Creates the directory.
-  SnapshotWriter(gas::GasSolver& gas, const std::string& directory);
+  // Collective. Creates the directory. With dem, each snapshot also holds the particles (group
+  // /particles) and particles.xdmf lists them as a point cloud.
+  SnapshotWriter(gas::GasSolver& gas, const std::string& directory, const dem::DemSolver* dem = nullptr);
   ~SnapshotWriter();
   // Collective: writes fields_<index>.h5 and rewrites fields.xdmf.
   void write(Real t, Int step);
@@ -22,7 +24,11 @@ class SnapshotWriter {
 
  private:
   void write_xdmf() const;
+  void write_particles(PetscViewer v);
+  void write_particles_xdmf() const;
   gas::GasSolver& gas_;
+  const dem::DemSolver* dem_;
+  std::vector<long long> counts_;  // particles in each snapshot
   std::string dir_, xdmf_;
   std::vector<std::string> files_;
   std::vector<Real> times_;
