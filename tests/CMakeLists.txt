@@ -39,3 +39,9 @@ set_tests_properties(cli_petsc_section PROPERTIES PASS_REGULAR_EXPRESSION "Linea
 add_test(NAME cli_log_view COMMAND ${MPIEXEC_EXECUTABLE} -np 2 --oversubscribe $<TARGET_FILE:cfddem> ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.yaml -log_view)
 set_tests_properties(cli_log_view PROPERTIES PASS_REGULAR_EXPRESSION "Performance Summary" ENVIRONMENT "${_mpi_env}"
                      WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# A DEM time step above a third of the collision time stops the run with a message naming the key.
+add_test(NAME cli_dem_dt_too_large
+         COMMAND sh -c "${MPIEXEC_EXECUTABLE} -np 2 --oversubscribe $<TARGET_FILE:cfddem> ${CMAKE_CURRENT_SOURCE_DIR}/data/dem_dt_too_large.yaml 2>&1; test $? -ne 0")
+set_tests_properties(cli_dem_dt_too_large PROPERTIES PASS_REGULAR_EXPRESSION "particles.dt = 5.000e-05 s is more than a third of the collision time"
+                     ENVIRONMENT "${_mpi_env}" WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

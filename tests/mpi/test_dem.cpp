@@ -312,3 +312,33 @@ TEST(DemSlow, SettledBedComesToRestWithSmallOverlaps) {
   EXPECT_LT(max_overlap, 0.01);
   EXPECT_GT(st.contacts, 2 * N);  // a packed bed, not a gas
 }
+
+TEST(Dem, ParticleThroughOpenFaceIsCountedAndThroughWallStopsTheRun) {
+  {
+    auto par = test::glass_params(0.9, 0.33, 0.3, {0, 0, 0});
+    par.walls[5].open = true;  // z_max
+    auto W = test::make_dem(PETSC_COMM_WORLD, {0.02, 0.02, 0.04}, {2, 2, 8}, par);
+    if (test::rank_of(PETSC_COMM_WORLD) == 0) {
+      W.dem->particles().add_owned(0, {0.01, 0.01, 0.01}, {0, 0, 5}, kD, kRho);
+      W.dem->particles().add_owned(1, {0.005, 0.005, 0.01}, {0, 0, 0}, kD, kRho);
+    }
+    W.dem->setup();
+    for (int s = 0; s < 2000; ++s) W.dem->step(1e-5);  // 5 m/s for 0.02 s: out through the top
+    const auto st = W.dem->stats();
+    EXPECT_EQ(st.count, 1);
+    EXPECT_EQ(st.removed, 1);
+  }
+  {
+    auto par = test::glass_params(0.9, 0.33, 0.3, {0, 0, 0});
+    auto W = test::make_dem(PETSC_COMM_WORLD, {0.02, 0.02, 0.04}, {2, 2, 8}, par);
+    if (test::rank_of(PETSC_COMM_WORLD) == 0) W.dem->particles().add_owned(42, {0.01, 0.01, 0.01}, {0, 0, 500}, kD, kRho);
+    W.dem->setup();
+    // 500 m/s with a step of 1e-4 s crosses the top wall in one step: every rank stops, naming particle 42
+    try {
+      for (int s = 0; s < 10; ++s) W.dem->step(1e-4);
+      ADD_FAILURE() << "no error";
+    } catch (const BreakdownError& e) {
+      EXPECT_NE(std::string(e.what()).find("particle 42 left the domain through a wall"), std::string::npos) << e.what();
+    }
+  }
+}
