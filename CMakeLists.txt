@@ -49,7 +49,7 @@ cfddem_module(gas    SOURCES src/gas/gas_solver.cpp src/gas/pressure.cpp src/gas
 cfddem_module(particles SOURCES src/particles/store.cpp DEPS cfddem_core)
 cfddem_module(comm   SOURCES src/comm/decomposition.cpp src/comm/exchange.cpp DEPS cfddem_particles)
 cfddem_module(dem    SOURCES src/dem/dem_solver.cpp src/dem/insertion.cpp DEPS cfddem_comm)
-cfddem_module(io     SOURCES src/io/snapshot.cpp DEPS cfddem_gas cfddem_dem HDF5::HDF5)
+cfddem_module(io     SOURCES src/io/snapshot.cpp src/io/particle_file.cpp DEPS cfddem_gas cfddem_dem HDF5::HDF5)
 cfddem_module(diag   SOURCES src/diag/monitors.cpp DEPS cfddem_gas)
 cfddem_module(app    SOURCES src/app/simulation.cpp src/app/cli.cpp DEPS cfddem_io cfddem_diag cfddem_dem)
 

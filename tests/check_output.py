@@ -20,6 +20,9 @@ particles:
   groups:
     - {diameter: 0.004, density: 2500, insert: lattice, spacing: 0.01,
        region: {min: [0.01, 0.005, 0.08], max: [0.09, 0.015, 0.15]}}
+    - {density: 2500, insert: random, count: 20, seed: 3,
+       sizes: [{diameter: 0.003, fraction: 1}, {diameter: 0.005, fraction: 2}],
+       region: {min: [0.01, 0.002, 0.02], max: [0.09, 0.018, 0.07]}}
   contact: {k_n: 1000}
 """ % work)
 mpirun = os.environ.get("MPIEXEC", "mpirun")
@@ -64,6 +67,8 @@ for g in psteps:
         ids = np.sort(h["particles/id"][...])
         assert np.array_equal(ids, np.arange(npart)), "particle ids are not 0..N-1 exactly once"
         zmean.append(h["particles/position"][:, 2].mean())
+        sizes = set(np.round(h["particles/diameter"][...], 6))
+        assert sizes == {0.003, 0.004, 0.005}, f"diameters {sizes}, expected the lattice's 4 mm and the classes 3 and 5 mm"
 drop = zmean[0] - zmean[-1]
 assert abs(drop - 0.5 * 9.81 * 0.02**2) < 1e-5, f"particles fell {drop} m in 0.02 s, free fall gives {0.5 * 9.81 * 0.02**2}"
 print(f"output ok: {len(steps)} snapshots, {n} datasets match the XDMF files; {npart} particles fell {drop:.4e} m")

@@ -4,6 +4,7 @@
 
 #include "cfddem/core/log.hpp"
 #include "cfddem/dem/insertion.hpp"
+#include "cfddem/io/particle_file.hpp"
 
 namespace cfddem::app {
 
@@ -14,8 +15,14 @@ namespace {
 dem::DemParams dem_params(const config::CaseConfig& cfg) {
   const auto& pc = cfg.particles;
   Real m_min = 1e300;
-  for (const auto& g : pc.groups) m_min = std::min(m_min, g.density * M_PI * std::pow(g.diameter, 3) / 6);
+  for (const auto& g : pc.groups) {
+    m_min = std::min(m_min, g.density * M_PI * std::pow(g.diameter, 3) / 6);
+    for (const auto& k : g.sizes) m_min = std::min(m_min, g.density * M_PI * std::pow(k.diameter, 3) / 6);
+  }
   Real k_n = pc.contact.k_n;
+  if (k_n <= 0 && pc.groups.empty())
+    throw InputError(cfg.file + ": particles.contact.collision_time needs particle groups to take the mass from; "
+                     "give particles.contact.k_n when all particles come from particles.file");
   if (k_n <= 0) {
     const Real le = std::log(pc.contact.e_n);
     k_n = (m_min / 2) * (M_PI * M_PI + le * le) / (pc.contact.collision_time * pc.contact.collision_time);
@@ -40,14 +47,30 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
   grid_ = std::make_unique<grid::Grid>(comm, cfg_.domain, cfg_.grid);
   gas_ = std::make_unique<gas::GasSolver>(*grid_, cfg_);
   gas_->initialize();
-  if (!cfg_.particles.groups.empty()) {
+  if (cfg_.particles.any()) {
     dec_ = std::make_unique<comm::Decomposition>(comm, grid_->rank_cuts());
     dem_ = std::make_unique<dem::DemSolver>(*dec_, dem_params(cfg_));
     particles::Id next = 0;
+    if (!cfg_.particles.file.empty()) {
+      io::read_particles(comm, cfg_.particles.file, cfg_.file + ": particles.file", *dem_);
+      // new groups get ids after the file's
+      long long top = -1;
+      for (size_t i = 0; i < dem_->particles().n_owned(); ++i) top = std::max<long long>(top, dem_->particles().id[i]);
+      CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &top, 1, MPI_LONG_LONG, MPI_MAX, comm));
+      next = top + 1;
+    }
     for (size_t k = 0; k < cfg_.particles.groups.size(); ++k) {
       const auto& g = cfg_.particles.groups[k];
       dem::Species sp;
       sp.diameters = {g.diameter};
+      if (!g.sizes.empty()) {
+        sp.diameters.clear();
+        sp.fractions.clear();
+        for (const auto& k : g.sizes) {
+          sp.diameters.push_back(k.diameter);
+          sp.fractions.push_back(k.fraction);
+        }
+      }
       sp.density = g.density;
       sp.heat_capacity = g.heat_capacity;
       sp.temperature = g.temperature;
@@ -55,13 +78,18 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
       const std::string key = format("particles.groups[%d]", static_cast<int>(k));
       if (g.insert == config::Insertion::Lattice) {
         next += dem::insert_lattice(*dec_, dem_->particles(), sp, g.region.lo, g.region.hi,
-                                    g.spacing > 0 ? g.spacing : g.diameter, next);
+                                    g.spacing > 0 ? g.spacing : *std::max_element(sp.diameters.begin(), sp.diameters.end()), next);
       } else {
         long long n = g.count;
         if (n == 0) {
           Real vol = 1;
           for (int d = 0; d < 3; ++d) vol *= g.region.hi[d] - g.region.lo[d];
-          n = std::llround(g.solids_fraction * vol / (M_PI * std::pow(g.diameter, 3) / 6));
+          Real mean_v = 0, wsum = 0;  // mean particle volume over the number distribution
+          for (size_t c = 0; c < sp.diameters.size(); ++c) {
+            mean_v += sp.fractions[c] * M_PI * std::pow(sp.diameters[c], 3) / 6;
+            wsum += sp.fractions[c];
+          }
+          n = std::llround(g.solids_fraction * vol / (mean_v / wsum));
         }
         next += dem::insert_random(*dec_, dem_->particles(), sp, g.region.lo, g.region.hi, n,
                                    static_cast<std::uint64_t>(g.seed), next, key);
@@ -143,6 +171,7 @@ RunSummary Simulation::run(Real t_stop) {
     sum.max_mass_residual = std::max(sum.max_mass_residual, info.mass_residual);
     if (snap_ && t_ >= next_out - eps_t) {
       snap_->write(t_, step_);
+      if (dem_) io::write_particle_checkpoint(comm_, cfg_.output.directory + "/checkpoint.h5", *dem_, t_, step_);
       next_out += out_dt;
     }
     const double now = wall_time();
@@ -165,6 +194,7 @@ RunSummary Simulation::run(Real t_stop) {
   }
   if (mon_) mon_->record(t_, step_, dt);
   if (snap_ && out_dt <= 0) snap_->write(t_, step_);
+  if (snap_ && dem_) io::write_particle_checkpoint(comm_, cfg_.output.directory + "/checkpoint.h5", *dem_, t_, step_);
   sum.t = t_;
   sum.wall_seconds = wall_time() - w0;
   if (opt_.progress) {

@@ -156,9 +156,14 @@ void declare(Section& s, CaseConfig& cfg) {
     });
   }, "plane-average profiles, written to profile_<field>_<axis>.csv at each monitor time");
 
-  Section& par = s.section("particles", "the particle phase (soft-sphere DEM); no groups: no particles at all");
+  Section& par = s.section("particles", "the particle phase (soft-sphere DEM); no groups and no file: no particles at all");
+  par.text("file", cfg.particles.file).def("").help("HDF5 file to start from: a snapshot (fields_*.h5) or checkpoint.h5 of an earlier run, which also restores the contact history; relative to the working directory; groups are added to it");
   par.list<ParticleGroup>("groups", cfg.particles.groups, [](Section& g, ParticleGroup& q) {
-    g.real("diameter", q.diameter).def(0.002).gt(0).unit("m").help("particle diameter");
+    g.real("diameter", q.diameter).def(0.002).gt(0).unit("m").help("particle diameter (monodisperse)");
+    g.list<SizeClass>("sizes", q.sizes, [](Section& c, SizeClass& k) {
+      c.real("diameter", k.diameter).required().gt(0).unit("m").help("diameter of the class");
+      c.real("fraction", k.fraction).def(1).gt(0).help("number fraction of the class (normalised over the classes)");
+    }, "polydisperse: size classes drawn by number fraction (random) or in turn (lattice); replaces diameter");
     g.real("density", q.density).def(2500).gt(0).unit("kg/m^3").help("particle density");
     g.real("heat_capacity", q.heat_capacity).def(840).gt(0).unit("J/(kg K)").help("particle specific heat");
     g.real("temperature", q.temperature).def(300).gt(0).unit("K").help("initial particle temperature");
@@ -173,7 +178,12 @@ void declare(Section& s, CaseConfig& cfg) {
     g.check([&q](const Checker& c) {
       if (q.insert == Insertion::Random)
         c.require((q.count > 0) != (q.solids_fraction > 0), "count", "random insertion needs exactly one of count and solids_fraction");
-      c.require(q.spacing == 0 || q.spacing >= q.diameter, "spacing", "lattice spacing must be at least the diameter");
+      Real dmax = q.diameter;
+      if (!q.sizes.empty()) {
+        dmax = 0;
+        for (const auto& k : q.sizes) dmax = std::max(dmax, k.diameter);
+      }
+      c.require(q.spacing == 0 || q.spacing >= dmax, "spacing", "lattice spacing must be at least the largest diameter");
     });
   }, "particle groups, each inserted in its own region at the start");
   Section& con = par.section("contact", "linear spring-dashpot contacts (formulas.md): particle-particle, and walls by default");
@@ -193,7 +203,7 @@ void declare(Section& s, CaseConfig& cfg) {
   par.real("dt", cfg.particles.dt).def(0).ge(0).unit("s").help("DEM time step; 0: dt_fraction times the collision time");
   par.real("dt_fraction", cfg.particles.dt_fraction).def(0.05).gt(0).help("DEM time step over collision time (a warning above 0.1, an error above 1/3)");
   par.check([&cfg](const Checker& c) {
-    if (cfg.particles.groups.empty()) return;
+    if (!cfg.particles.any()) return;
     c.require((cfg.particles.contact.k_n > 0) != (cfg.particles.contact.collision_time > 0), "contact",
               "particles.contact needs exactly one of k_n and collision_time");
   });
@@ -201,7 +211,7 @@ void declare(Section& s, CaseConfig& cfg) {
   s.string_map("petsc", cfg.petsc, "PETSc options (without the leading '-'), e.g. ksp_monitor: \"\"; the command line wins");
 
   s.check([&cfg](const Checker& c) {
-    if (!cfg.particles.groups.empty())
+    if (cfg.particles.any())
       for (int f = 0; f < 6; ++f)
         if (cfg.boundaries.faces[f].kind == FaceKind::Periodic)
           c.fail("particles", "particles with periodic boundaries are not supported yet (boundaries." + std::string(kFaceNames[f]) + ")");

@@ -49,10 +49,9 @@ void DemSolver::setup() {
   d_max_ = dmax;
   skin_ = par_.skin > 0 ? par_.skin : 0.1 * d_max_;
   width_ = d_max_ + skin_;
-  if (memos_.start.size() != p_.n_owned() + 1) {
-    memos_.start.assign(p_.n_owned() + 1, 0);
-    memos_.e.clear();
-  }
+  // Particles added after a file was read (or without one) start without contact history.
+  if (memos_.start.empty() || memos_.start.size() > p_.n_owned() + 1) memos_.clear();
+  memos_.start.resize(p_.n_owned() + 1, memos_.start.back());
   check_domain();
   comm::migrate(dec_, p_, memos_);
   halo_.build(dec_, p_, width_);

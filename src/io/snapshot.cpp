@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "cfddem/core/log.hpp"
+#include "cfddem/io/particle_file.hpp"
 
 namespace cfddem::io {
 
@@ -70,32 +71,8 @@ void SnapshotWriter::write(Real t, Int step) {
   if (dem_) write_particles_xdmf();
 }
 
-// Owned particles of all ranks, rank after rank, as datasets of /particles: id (float64, exact below
-// 2^53), position, velocity, omega (N x 3), diameter, temperature (thermal cases).
 void SnapshotWriter::write_particles(PetscViewer v) {
-  const auto& p = dem_->particles();
-  const PetscInt n = static_cast<PetscInt>(p.n_owned());
-  long long total = n;
-  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &total, 1, MPI_LONG_LONG, MPI_SUM, gas_.grid().comm()));
-  counts_.push_back(total);
-  if (total == 0) return;
-  CFD_PETSC(PetscViewerHDF5PushGroup(v, "/particles"));
-  auto put = [&](const char* name, int bs, const Real* data) {
-    Vec x;
-    CFD_PETSC(VecCreateMPIWithArray(gas_.grid().comm(), bs, bs * n, PETSC_DETERMINE, data, &x));
-    CFD_PETSC(PetscObjectSetName(reinterpret_cast<PetscObject>(x), name));
-    CFD_PETSC(VecView(x, v));
-    CFD_PETSC(VecDestroy(&x));
-  };
-  std::vector<Real> ids(p.id.begin(), p.id.begin() + n);
-  put("id", 1, ids.data());
-  auto vec3 = [&](const std::vector<Vec3>& a) { return a.empty() ? nullptr : a[0].data(); };
-  put("position", 3, vec3(p.x));
-  put("velocity", 3, vec3(p.v));
-  put("omega", 3, vec3(p.w));
-  put("diameter", 1, p.d.data());
-  if (p.thermal()) put("temperature", 1, p.T.data());
-  CFD_PETSC(PetscViewerHDF5PopGroup(v));
+  counts_.push_back(io::write_particles(v, gas_.grid().comm(), *dem_, false));
 }
 
 void SnapshotWriter::write_particles_xdmf() const {

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "cfddem/core/log.hpp"
+#include "cfddem/io/particle_file.hpp"
 #include "dem_helpers.hpp"
 #include "helpers.hpp"
 
@@ -227,10 +228,16 @@ namespace {
 
 // Particles rained onto the floor with a sideways velocity: they collide, pile up and slide across the
 // rank boundaries in contact with the floor and with each other (contact histories must move with them).
-std::map<particles::Id, test::PState> rain(MPI_Comm comm, int steps, dem::DemStats* stats) {
+dem::DemParams rain_params() {
   auto par = test::glass_params(0.9, 0.33, 0.3, {0, 0, -9.81});
   par.law = dem::ContactLaw::make(700, 0.9, 0.33, 0.3);  // softer than glass: fewer steps to land
   for (auto& w : par.walls) w.law = par.law;
+  return par;
+}
+
+std::map<particles::Id, test::PState> rain(MPI_Comm comm, int steps, dem::DemStats* stats,
+                                           const std::string& checkpoint = "", int restart_at = -1) {
+  const auto par = rain_params();
   auto W = test::make_dem(comm, {0.06, 0.012, 0.03}, {12, 2, 6}, par);
   auto& dem = *W.dem;
   dem::Species sp;
@@ -241,9 +248,20 @@ std::map<particles::Id, test::PState> rain(MPI_Comm comm, int steps, dem::DemSta
   dem::insert_random(*W.dec, dem.particles(), sp, {0, 0, 0.001}, {0.06, 0.012, 0.02}, 400, 42, 0, "test");
   dem.setup();
   const double dt = dem.collision_time() / 20;
-  for (int s = 0; s < steps; ++s) dem.step(dt);
-  if (stats) *stats = dem.stats();
-  return test::gather_all(dem, comm);
+  if (restart_at < 0) {
+    for (int s = 0; s < steps; ++s) dem.step(dt);
+    if (stats) *stats = dem.stats();
+    return test::gather_all(dem, comm);
+  }
+  // Stop at restart_at, write a checkpoint, and continue in a fresh solver from the file.
+  for (int s = 0; s < restart_at; ++s) dem.step(dt);
+  io::write_particle_checkpoint(comm, checkpoint, dem, restart_at * dt, restart_at);
+  auto W2 = test::make_dem(comm, {0.06, 0.012, 0.03}, {12, 2, 6}, par);
+  io::read_particles(comm, checkpoint, "particles.file", *W2.dem);
+  W2.dem->setup();
+  for (int s = restart_at; s < steps; ++s) W2.dem->step(dt);
+  if (stats) *stats = W2.dem->stats();
+  return test::gather_all(*W2.dem, comm);
 }
 
 }  // namespace
@@ -311,6 +329,21 @@ TEST(DemSlow, SettledBedComesToRestWithSmallOverlaps) {
   EXPECT_LT(ke, 1e-6 * pe_scale);
   EXPECT_LT(max_overlap, 0.01);
   EXPECT_GT(st.contacts, 2 * N);  // a packed bed, not a gas
+}
+
+TEST(Dem, RunContinuedFromCheckpointMatchesUninterruptedRun) {
+  const int steps = 6000;
+  auto straight = rain(PETSC_COMM_WORLD, steps, nullptr);
+  dem::DemStats st;
+  auto resumed = rain(PETSC_COMM_WORLD, steps, &st, "dem_checkpoint_test.h5", 3000);
+  if (test::rank_of(PETSC_COMM_WORLD) == 0) {
+    ASSERT_EQ(resumed.size(), straight.size());
+    double dx = 0;
+    for (auto& [id, a] : straight)
+      for (int c = 0; c < 3; ++c) dx = std::max(dx, std::abs(a.x[c] - resumed.at(id).x[c]));
+    std::printf("  restart from checkpoint at step 3000 of %d (%lld contacts): max |dx| %.1e m\n", steps, st.contacts, dx);
+    EXPECT_EQ(dx, 0.0);
+  }
 }
 
 TEST(Dem, ParticleThroughOpenFaceIsCountedAndThroughWallStopsTheRun) {

@@ -155,8 +155,13 @@ struct WallContact {  // < 0: as particle-particle
   Real e_n = -1, beta_0 = -1, mu_f = -1;
 };
 enum class Insertion { Lattice, Random };
+struct SizeClass {
+  Real diameter = 0.002;  // [m]
+  Real fraction = 1;      // number fraction (normalised over the classes) [-]
+};
 struct ParticleGroup {
   Real diameter = 0.002;      // [m]
+  std::vector<SizeClass> sizes;  // polydisperse: diameters with number fractions (instead of diameter)
   Real density = 2500;        // [kg/m^3]
   Real heat_capacity = 840;   // [J/(kg K)]
   Real temperature = 300;     // [K]
@@ -169,7 +174,9 @@ struct ParticleGroup {
   Int seed = 1;               // random: generator seed
 };
 struct ParticlesConfig {
-  std::vector<ParticleGroup> groups;  // none: no particle phase at all
+  std::vector<ParticleGroup> groups;  // none (and no file): no particle phase at all
+  std::string file;                   // HDF5 particle file (snapshot or checkpoint) to start from
+  bool any() const { return !groups.empty() || !file.empty(); }
   ContactConfig contact;
   std::array<WallContact, 6> walls;
   Real skin = 0;            // Verlet skin [m]; 0: a tenth of the largest diameter

@@ -1,0 +1,28 @@
+// Particles in HDF5 (group /particles), shared by snapshots and checkpoints:
+//   id, diameter, mass [, temperature, heat_capacity]   (N)
+//   position, velocity, omega                           (N, 3)
+//   contact_count (N) and contacts (M, 4): partner id, tangential spring (x, y, z)   -- checkpoints only
+// Rows are the owned particles of all ranks, rank after rank. Any such file can start a run
+// (particles.file): a settled bed written by an earlier run, or a checkpoint, which also restores the
+// contact history, so the run continues as if it had not stopped.
+#pragma once
+#include <petscviewer.h>
+
+#include <string>
+
+#include "cfddem/dem/dem_solver.hpp"
+
+namespace cfddem::io {
+
+// Collective: writes the particles into the open HDF5 viewer; with_contacts adds the contact history.
+// Returns the global count.
+long long write_particles(PetscViewer v, MPI_Comm comm, const dem::DemSolver& dem, bool with_contacts);
+// Collective: a checkpoint file (particles with contact history, attributes time and step), written under a
+// temporary name and renamed into place.
+void write_particle_checkpoint(MPI_Comm comm, const std::string& path, const dem::DemSolver& dem, Real t, Int step);
+// Collective: reads a particle file written by either of the above; each rank takes an equal share of the
+// rows as owned particles (DemSolver::setup() sends them to their owners) with their contact history when
+// the file has one. Throws InputError naming the file (and key) when it cannot be read. Returns the count.
+long long read_particles(MPI_Comm comm, const std::string& path, const std::string& key, dem::DemSolver& dem);
+
+}  // namespace cfddem::io
