@@ -27,7 +27,8 @@ if(_petsc_cflags)
   set_target_properties(PkgConfig::PETSC PROPERTIES INTERFACE_COMPILE_OPTIONS "${_petsc_cflags}")
 endif()
 
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# -fno-math-errno: sqrt becomes one instruction (nothing here reads errno)
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -fno-math-errno)
 
 # One library per module; dependencies point one way: core <- config <- grid <- bc <- gas <- io, diag <- app;
 # core <- particles <- comm <- dem <- app.
@@ -58,6 +59,8 @@ target_link_libraries(cfddem PRIVATE cfddem_app)
 
 add_executable(cfddem_bench tools/bench_gas.cpp)
 target_link_libraries(cfddem_bench PRIVATE cfddem_app)
+add_executable(cfddem_bench_dem tools/bench_dem.cpp)
+target_link_libraries(cfddem_bench_dem PRIVATE cfddem_app)
 
 include(CTest)
 if(BUILD_TESTING)

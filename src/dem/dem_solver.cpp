@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <limits>
 #include <numeric>
-#include <unordered_map>
 
 #include "cfddem/core/error.hpp"
 #include "cfddem/core/log.hpp"
@@ -14,14 +13,6 @@ using particles::ContactMemo;
 using particles::ContactMemos;
 using particles::Id;
 
-namespace {
-
-std::uint64_t pair_key(Id a, Id b) {
-  if (a > b) std::swap(a, b);  // walls (negative) come first
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
-}
-
-}  // namespace
 
 DemSolver::DemSolver(const comm::Decomposition& dec, const DemParams& p) : dec_(dec), par_(p), p_(p.thermal) {
   const Vec3 lo = dec.domain_lo(), hi = dec.domain_hi();
@@ -54,6 +45,7 @@ void DemSolver::setup() {
   memos_.start.resize(p_.n_owned() + 1, memos_.start.back());
   check_domain();
   comm::migrate(dec_, p_, memos_);
+  sort_spatially();
   halo_.build(dec_, p_, width_);
   build_lists();
   ghosts_fresh_ = true;
@@ -143,6 +135,12 @@ void DemSolver::check_domain() {
   removed_ += removed;
 }
 
+void DemSolver::refresh() {
+  if (!ghosts_fresh_) halo_.gather(p_);
+  rebuild();
+  ghosts_fresh_ = true;
+}
+
 void DemSolver::rebuild() {
   memos_ = memos();
   p_.clear_ghosts();
@@ -150,13 +148,49 @@ void DemSolver::rebuild() {
   long long sent = static_cast<long long>(comm::migrate(dec_, p_, memos_));
   CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &sent, 1, MPI_LONG_LONG, MPI_SUM, dec_.comm()));
   migrated_ += sent;
+  sort_spatially();
   halo_.build(dec_, p_, width_);
   build_lists();
   ++rebuilds_;
 }
 
+void DemSolver::order_keys(size_t count) {
+  // Bins of the whole domain, the same on every rank count: (bin, id) orders particles and contacts.
+  const Vec3 lo = dec_.domain_lo(), hi = dec_.domain_hi();
+  std::uint64_t nb[3];
+  Real inv[3];
+  for (int d = 0; d < 3; ++d) {
+    nb[d] = static_cast<std::uint64_t>(std::clamp<Real>(std::floor((hi[d] - lo[d]) / width_), 1, 1 << 20));
+    inv[d] = nb[d] / (hi[d] - lo[d]);
+  }
+  key_.resize(count);
+  for (size_t i = 0; i < count; ++i) {
+    std::uint64_t c[3];
+    for (int d = 0; d < 3; ++d)
+      c[d] = static_cast<std::uint64_t>(std::clamp<Real>(std::floor((p_.x[i][d] - lo[d]) * inv[d]), 0, nb[d] - 1));
+    key_[i] = (c[2] * nb[1] + c[1]) * nb[0] + c[0];
+  }
+}
+
+void DemSolver::sort_spatially() {
+  const size_t n = p_.n_owned();
+  order_keys(n);
+  std::vector<std::uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return before(a, b); });
+  p_.permute_owned(order);
+  ContactMemos m;
+  m.e.reserve(memos_.e.size());
+  for (std::uint32_t i : order) {
+    for (auto k = memos_.start[i]; k < memos_.start[i + 1]; ++k) m.e.push_back(memos_.e[k]);
+    m.start.push_back(static_cast<std::uint32_t>(m.e.size()));
+  }
+  memos_ = std::move(m);
+}
+
 void DemSolver::build_lists() {
   const size_t n = p_.n_owned(), all = p_.size();
+  order_keys(all);
   // Cell lists over this rank's box plus the halo; cells at least as wide as the pair cutoff.
   const Vec3 blo = dec_.lo(dec_.rank()), bhi = dec_.hi(dec_.rank());
   Vec3 lo;
@@ -187,8 +221,16 @@ void DemSolver::build_lists() {
     std::vector<std::uint32_t> fill(head.begin(), head.end() - 1);
     for (size_t i = 0; i < all; ++i) order[fill[cell[i]]++] = static_cast<std::uint32_t>(i);
   }
+  // The spring of a contact, from the history its owned particle i carries (a short list).
+  auto spring_of = [&](size_t i, Id partner) {
+    if (i + 1 < memos_.start.size())
+      for (auto k = memos_.start[i]; k < memos_.start[i + 1]; ++k)
+        if (memos_.e[k].partner == partner) return memos_.e[k].spring;
+    return Vec3{0, 0, 0};
+  };
   pa_.clear();
   pb_.clear();
+  ps_.clear();
   for (size_t i = 0; i < n; ++i) {
     const Int3 c = cell_of(p_.x[i]);
     for (Int k = std::max<Int>(0, c[2] - 1); k <= std::min<Int>(nb[2] - 1, c[2] + 1); ++k)
@@ -198,66 +240,63 @@ void DemSolver::build_lists() {
           for (auto q = head[cc]; q < head[cc + 1]; ++q) {
             const std::uint32_t o = order[q];
             if (o == i) continue;
-            if (o < n && p_.id[o] < p_.id[i]) continue;  // owned pair: found from its smaller id
+            if (o < n && before(o, i)) continue;  // owned pair: found from its first particle
             const Real cut = 0.5 * (p_.d[i] + p_.d[o]) + skin_;
             Real r2 = 0;
             for (int d = 0; d < 3; ++d) r2 += (p_.x[o][d] - p_.x[i][d]) * (p_.x[o][d] - p_.x[i][d]);
             if (r2 >= cut * cut) continue;
-            const bool i_first = p_.id[i] < p_.id[o];
+            const bool i_first = before(static_cast<std::uint32_t>(i), o);
             pa_.push_back(i_first ? static_cast<std::uint32_t>(i) : o);
             pb_.push_back(i_first ? o : static_cast<std::uint32_t>(i));
+            ps_.push_back(spring_of(i, p_.id[o]));
           }
         }
   }
-  // Deterministic order: by (smaller id, larger id), the same on any number of ranks.
-  std::vector<std::uint32_t> perm(pa_.size());
-  std::iota(perm.begin(), perm.end(), 0);
-  std::sort(perm.begin(), perm.end(), [&](std::uint32_t a, std::uint32_t b) {
-    const Id ia = p_.id[pa_[a]], ib = p_.id[pa_[b]];
-    return ia != ib ? ia < ib : p_.id[pb_[a]] < p_.id[pb_[b]];
-  });
-  std::unordered_map<std::uint64_t, Vec3> hist;
-  hist.reserve(memos_.e.size());
-  for (size_t i = 0; i < n && i + 1 < memos_.start.size(); ++i)
-    for (auto k = memos_.start[i]; k < memos_.start[i + 1]; ++k) hist[pair_key(p_.id[i], memos_.e[k].partner)] = memos_.e[k].spring;
+  // Deterministic order: by (first particle, second particle) in (bin, id) order, the same on any
+  // number of ranks; owned particles are already in that order, so the loop walks memory forwards.
   {
+    std::vector<std::uint32_t> perm(pa_.size());
+    std::iota(perm.begin(), perm.end(), 0);
+    std::sort(perm.begin(), perm.end(), [&](std::uint32_t a, std::uint32_t b) {
+      return pa_[a] != pa_[b] ? before(pa_[a], pa_[b]) : before(pb_[a], pb_[b]);
+    });
     std::vector<std::uint32_t> a(perm.size()), b(perm.size());
-    ps_.assign(perm.size(), Vec3{0, 0, 0});
+    std::vector<Vec3> sp(perm.size());
     for (size_t k = 0; k < perm.size(); ++k) {
       a[k] = pa_[perm[k]];
       b[k] = pb_[perm[k]];
-      auto it = hist.find(pair_key(p_.id[a[k]], p_.id[b[k]]));
-      if (it != hist.end()) ps_[k] = it->second;
+      sp[k] = ps_[perm[k]];
     }
     pa_.swap(a);
     pb_.swap(b);
+    ps_.swap(sp);
   }
-  // Wall contacts: owned particles within the skin of a wall, in (id, face) order.
-  std::vector<std::uint32_t> by_id(n);
-  std::iota(by_id.begin(), by_id.end(), 0);
-  std::sort(by_id.begin(), by_id.end(), [&](std::uint32_t a, std::uint32_t b) { return p_.id[a] < p_.id[b]; });
+  pq_.resize(pa_.size());
+  for (size_t k = 0; k < pa_.size(); ++k) {
+    const Real ma = p_.m[pa_[k]], mb = p_.m[pb_[k]];
+    pq_[k] = std::sqrt(ma * mb / (ma + mb));
+  }
+  // Wall contacts: owned particles (already in (bin, id) order) within the skin of a wall, by face.
   wp_.clear();
   wf_.clear();
   ws_.clear();
-  for (std::uint32_t i : by_id)
+  for (size_t i = 0; i < n; ++i)
     for (int f = 0; f < 6; ++f) {
       if (par_.walls[f].open) continue;
       const int d = f / 2;
       const Real gap = (f % 2 == 0) ? p_.x[i][d] - wall_pos_[f] : wall_pos_[f] - p_.x[i][d];
       if (gap >= 0.5 * p_.d[i] + skin_) continue;
-      wp_.push_back(i);
+      wp_.push_back(static_cast<std::uint32_t>(i));
       wf_.push_back(static_cast<std::uint8_t>(f));
-      auto it = hist.find(pair_key(p_.id[i], particles::wall_partner(f)));
-      ws_.push_back(it != hist.end() ? it->second : Vec3{0, 0, 0});
+      ws_.push_back(spring_of(i, particles::wall_partner(f)));
     }
   memos_.clear();
   x_build_.assign(p_.x.begin(), p_.x.begin() + n);
 }
 
 void DemSolver::compute_forces(Real dt) {
-  const size_t n = p_.n_owned();
   const Vec3 g = par_.gravity;
-  for (size_t i = 0; i < n; ++i) {
+  for (size_t i = 0; i < p_.size(); ++i) {  // ghosts too: their accumulators take the other side of pairs
     p_.f[i] = {p_.m[i] * g[0], p_.m[i] * g[1], p_.m[i] * g[2]};
     p_.tq[i] = {0, 0, 0};
   }
@@ -276,20 +315,16 @@ void DemSolver::compute_forces(Real dt) {
     const Vec3 wsum{ra * p_.w[a][0] + rb * p_.w[b][0], ra * p_.w[a][1] + rb * p_.w[b][1], ra * p_.w[a][2] + rb * p_.w[b][2]};
     const Vec3 wn = cross(wsum, nv);
     const Vec3 vrel{p_.v[a][0] - p_.v[b][0] + wn[0], p_.v[a][1] - p_.v[b][1] + wn[1], p_.v[a][2] - p_.v[b][2] + wn[2]};
-    const Real mab = p_.m[a] * p_.m[b] / (p_.m[a] + p_.m[b]);
     Vec3 ft;
-    const Vec3 F = contact_force(L, mab, nv, rs - r, vrel, ps_[k], dt, ft);
+    const Vec3 F = contact_force(L, pq_[k], nv, rs - r, vrel, ps_[k], dt, ft);
     const Vec3 t = cross(nv, ft);
-    if (a < n)
-      for (int c = 0; c < 3; ++c) {
-        p_.f[a][c] += F[c];
-        p_.tq[a][c] += ra * t[c];
-      }
-    if (b < n)
-      for (int c = 0; c < 3; ++c) {
-        p_.f[b][c] -= F[c];
-        p_.tq[b][c] += rb * t[c];
-      }
+    // ghosts have accumulators too (never read): no branch in the hot loop
+    for (int c = 0; c < 3; ++c) {
+      p_.f[a][c] += F[c];
+      p_.tq[a][c] += ra * t[c];
+      p_.f[b][c] -= F[c];
+      p_.tq[b][c] += rb * t[c];
+    }
   }
   for (size_t k = 0; k < wp_.size(); ++k) {
     const std::uint32_t a = wp_[k];
@@ -305,7 +340,7 @@ void DemSolver::compute_forces(Real dt) {
     const Vec3 wn = cross(Vec3{ra * p_.w[a][0], ra * p_.w[a][1], ra * p_.w[a][2]}, nv);
     const Vec3 vrel{p_.v[a][0] + wn[0], p_.v[a][1] + wn[1], p_.v[a][2] + wn[2]};
     Vec3 ft;
-    const Vec3 F = contact_force(par_.walls[f].law, p_.m[a], nv, ra - gap, vrel, ws_[k], dt, ft);
+    const Vec3 F = contact_force(par_.walls[f].law, std::sqrt(p_.m[a]), nv, ra - gap, vrel, ws_[k], dt, ft);
     const Vec3 t = cross(nv, ft);
     for (int c = 0; c < 3; ++c) {
       p_.f[a][c] += F[c];
@@ -384,7 +419,8 @@ DemStats DemSolver::stats() const {
 }
 
 size_t DemSolver::bytes() const {
-  return p_.bytes() + (pa_.capacity() + pb_.capacity() + wp_.capacity()) * 4 + (ps_.capacity() + ws_.capacity() +
+  return p_.bytes() + (pa_.capacity() + pb_.capacity() + wp_.capacity()) * 4 + pq_.capacity() * sizeof(Real) +
+         (ps_.capacity() + ws_.capacity() +
          x_build_.capacity()) * sizeof(Vec3) + wf_.capacity();
 }
 

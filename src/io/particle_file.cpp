@@ -82,7 +82,8 @@ long long write_particles(PetscViewer v, MPI_Comm comm, const dem::DemSolver& de
   return total;
 }
 
-void write_particle_checkpoint(MPI_Comm comm, const std::string& path, const dem::DemSolver& dem, Real t, Int step) {
+void write_particle_checkpoint(MPI_Comm comm, const std::string& path, dem::DemSolver& dem, Real t, Int step) {
+  dem.refresh();
   const std::string tmp = path + ".tmp";
   PetscViewer v;
   CFD_PETSC(PetscViewerHDF5Open(comm, tmp.c_str(), FILE_MODE_WRITE, &v));

@@ -54,6 +54,25 @@ void ParticleStore::move(size_t src, size_t dst) {
   }
 }
 
+void ParticleStore::permute_owned(const std::vector<std::uint32_t>& order) {
+  if (n_ghost() != 0 || order.size() != n_owned_) throw std::logic_error("ParticleStore::permute_owned");
+  auto apply = [&](auto& a) {
+    if (a.empty()) return;
+    auto old = a;
+    for (size_t k = 0; k < order.size(); ++k) a[k] = old[order[k]];
+  };
+  apply(id);
+  apply(x);
+  apply(v);
+  apply(w);
+  apply(d);
+  apply(m);
+  apply(f);
+  apply(tq);
+  apply(T);
+  apply(cp);
+}
+
 size_t ParticleStore::bytes() const {
   size_t b = id.capacity() * sizeof(Id) + (x.capacity() + v.capacity() + w.capacity() + f.capacity() +
                                            tq.capacity()) * sizeof(Vec3) +

@@ -49,12 +49,12 @@ struct ContactLaw {
   }
 };
 
-// One contact, seen from particle a. n: unit vector from a to b; delta > 0: overlap; vrel: velocity of a's
+// One contact, seen from particle a. sq_mab: square root of the reduced mass [sqrt(kg)]; n: unit vector
+// from a to b; delta > 0: overlap; vrel: velocity of a's
 // contact point relative to b's; s: tangential spring (updated in place); returns the force on a and
 // writes the tangential force ft (the torque on a is R_a n x ft, on b R_b n x ft).
-inline Vec3 contact_force(const ContactLaw& L, Real m_ab, const Vec3& n, Real delta, const Vec3& vrel, Vec3& s,
+inline Vec3 contact_force(const ContactLaw& L, Real sq, const Vec3& n, Real delta, const Vec3& vrel, Vec3& s,
                           Real dt, Vec3& ft) {
-  const Real sq = std::sqrt(m_ab);
   const Real vn = dot(vrel, n);
   const Vec3 vt{vrel[0] - vn * n[0], vrel[1] - vn * n[1], vrel[2] - vn * n[2]};
   const Real fn = L.k_n * delta + L.c_n * sq * vn;  // along -n on a
@@ -62,10 +62,11 @@ inline Vec3 contact_force(const ContactLaw& L, Real m_ab, const Vec3& n, Real de
   const Real s2 = dot(s, s);
   if (s2 > 0) {
     const Real sn = dot(s, n);
-    Vec3 p{s[0] - sn * n[0], s[1] - sn * n[1], s[2] - sn * n[2]};
-    const Real p2 = dot(p, p);
-    const Real k = p2 > 0 ? std::sqrt(s2 / p2) : 0;
-    s = {p[0] * k, p[1] * k, p[2] * k};
+    // rescale factor 1/sqrt(1 - x), x = sn^2/s2; a step turns a contact by a tiny angle, so x is tiny and
+    // the series (exact to round-off for x < 1e-5) spares a square root in the hottest loop
+    const Real x = sn * sn / s2;
+    const Real k = x < 1e-5 ? 1 + x * (0.5 + 0.375 * x) : (x < 1 ? 1 / std::sqrt(1 - x) : 0);
+    s = {(s[0] - sn * n[0]) * k, (s[1] - sn * n[1]) * k, (s[2] - sn * n[2]) * k};
   }
   const Real ct = L.c_t * sq;
   for (int c = 0; c < 3; ++c) ft[c] = -L.k_t * (s[c] + 0.5 * dt * vt[c]) - ct * vt[c];

@@ -3,8 +3,10 @@
 // boxes (comm/). Neighbour lists come from cell lists with a Verlet skin and are rebuilt only when some
 // particle has moved more than half the skin; particles migrate and the halo is rebuilt at the same time.
 //
-// Contacts are stored as a half list sorted by (smaller id, larger id), each force computed once in that
-// orientation, so forces sum in the same order whatever the rank count: 1 and N ranks agree to round-off.
+// Contacts are stored as a half list sorted by the particles' (bin, id) order, where the bins cover the
+// whole domain; each force is computed once in that orientation, so forces sum in the same order whatever
+// the rank count: 1 and N ranks agree to round-off. Owned particles are kept in the same order, so the
+// contact loop walks memory forwards.
 // A pair between an owned particle and a ghost is computed on both ranks, each keeping its own particle's
 // side; the tangential spring of each contact travels with its particles through migrations.
 #pragma once
@@ -53,6 +55,10 @@ class DemSolver {
   // Collective: sends the particles added on each rank (anywhere in the domain) to their owners, builds
   // the halo and the neighbour lists. Call after adding particles, before stepping.
   void setup();
+  // Collective: migrates, re-sorts and rebuilds the lists now (as a step does when particles have moved
+  // half the skin). A checkpoint does this first, so that a run restarted from it and the run that wrote
+  // it continue identically (the contact order depends on when the lists were built).
+  void refresh();
   // Collective: one DEM step of size dt.
   void step(Real dt);
   // Collective: the shortest contact duration among the particles present (particle pairs and walls) [s].
@@ -70,6 +76,12 @@ class DemSolver {
 
  private:
   void rebuild();
+  void sort_spatially();         // owned particles in (bin, id) order, for cache locality
+  void order_keys(size_t count); // key_ of the first count particles: their bin in the whole domain
+  // The ordering of particles and contacts that makes sums independent of the rank count.
+  bool before(std::uint32_t a, std::uint32_t b) const {
+    return key_[a] != key_[b] ? key_[a] < key_[b] : p_.id[a] < p_.id[b];
+  }
   void build_lists();
   void check_domain();  // collective: removes particles past open faces, stops on ones past walls
   void compute_forces(Real dt);
@@ -84,6 +96,8 @@ class DemSolver {
   // particle pairs (local indices, a has the smaller id) and wall contacts
   std::vector<std::uint32_t> pa_, pb_;
   std::vector<Vec3> ps_;
+  std::vector<Real> pq_;  // square root of each pair's reduced mass
+  std::vector<std::uint64_t> key_;  // bin of each particle (owned and ghost) at the last rebuild
   std::vector<std::uint32_t> wp_;
   std::vector<std::uint8_t> wf_;
   std::vector<Vec3> ws_;

@@ -18,8 +18,8 @@ namespace cfddem::io {
 // Returns the global count.
 long long write_particles(PetscViewer v, MPI_Comm comm, const dem::DemSolver& dem, bool with_contacts);
 // Collective: a checkpoint file (particles with contact history, attributes time and step), written under a
-// temporary name and renamed into place.
-void write_particle_checkpoint(MPI_Comm comm, const std::string& path, const dem::DemSolver& dem, Real t, Int step);
+// temporary name and renamed into place. Refreshes the DEM's lists first (DemSolver::refresh).
+void write_particle_checkpoint(MPI_Comm comm, const std::string& path, dem::DemSolver& dem, Real t, Int step);
 // Collective: reads a particle file written by either of the above; each rank takes an equal share of the
 // rows as owned particles (DemSolver::setup() sends them to their owners) with their contact history when
 // the file has one. Throws InputError naming the file (and key) when it cannot be read. Returns the count.

@@ -34,6 +34,8 @@ class ParticleStore {
   void set_n_owned(size_t n) { n_owned_ = n; }
   // Moves particle src to slot dst (all attributes).
   void move(size_t src, size_t dst);
+  // Reorders the owned particles: new slot k takes old slot order[k] (only while there are no ghosts).
+  void permute_owned(const std::vector<std::uint32_t>& order);
 
   // attributes (one contiguous array each)
   std::vector<Id> id;
