@@ -14,11 +14,26 @@
 #include "cfddem/core/log.hpp"
 #include "cfddem/dem/insertion.hpp"
 #include "cfddem/grid/grid.hpp"
+#include <petscviewerhdf5.h>
+
 #include "cfddem/io/particle_file.hpp"
+#include "cfddem/io/snapshot.hpp"
 
 using namespace cfddem;
 
 namespace {
+// "VmRSS MB / VmHWM MB" of this process, for finding where memory peaks.
+std::string rss_now() {
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  char line[256];
+  long rss = 0, hwm = 0;
+  while (f && std::fgets(line, sizeof line, f)) {
+    std::sscanf(line, "VmRSS: %ld", &rss);
+    std::sscanf(line, "VmHWM: %ld", &hwm);
+  }
+  if (f) std::fclose(f);
+  return format("%.0f/%.0f MB", rss / 1024.0, hwm / 1024.0);
+}
 const double kD = 0.002, kRho = 2526, kW = 0.21, kDepth = 0.015, kH = 0.5;
 
 dem::DemParams params(double e_n) {
@@ -71,13 +86,22 @@ int main(int argc, char** argv) {
           if (s * dt > 3) break;
         }
       }
-      io::write_particle_checkpoint(comm, argv[3], dem, 0, 0);
+      // The bed without contact history, as LIGGGHTS starts from it (a data file has none).
+      const std::string tmp = std::string(argv[3]) + ".tmp";
+      PetscViewer v;
+      CFD_PETSC(PetscViewerHDF5Open(comm, tmp.c_str(), FILE_MODE_WRITE, &v));
+      io::write_particles(v, comm, dem, false);
+      CFD_PETSC(PetscViewerDestroy(&v));
+      io::commit_file(comm, tmp, argv[3]);
       log0(comm, format("wrote %s\n", argv[3]));
     } else {
       const int steps = std::atoi(argv[3]);
       dem::DemSolver dem(dec, params(0.97));
+      const std::string m0 = rss_now();
       io::read_particles(comm, argv[2], "bed", dem);
+      const std::string m1 = rss_now();
       dem.setup();
+      log0(comm, "  memory (rss/peak): start " + m0 + ", read " + m1 + ", setup " + rss_now() + "\n");
       const double dt = dem.collision_time() / 20;
       for (int s = 0; s < 100; ++s) dem.step(dt);  // warm-up
       const long long r0 = dem.rebuilds();

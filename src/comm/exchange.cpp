@@ -92,6 +92,7 @@ size_t migrate(const Decomposition& dec, ParticleStore& p, ContactMemos& memos) 
     }
   }
   const std::vector<double> in = exchange_doubles(dec.comm(), out);
+  if (sent == 0 && in.empty()) return 0;  // nothing moved: keep everything in place
   // Keep the stayers in order, then append the arrivals.
   ContactMemos kept;
   size_t dst = 0;

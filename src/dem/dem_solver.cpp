@@ -48,7 +48,6 @@ void DemSolver::setup() {
   sort_spatially();
   halo_.build(dec_, p_, width_);
   build_lists();
-  ghosts_fresh_ = true;
 }
 
 ContactMemos DemSolver::memos() const {
@@ -56,10 +55,10 @@ ContactMemos DemSolver::memos() const {
   const size_t n = p_.n_owned();
   std::vector<std::uint32_t> count(n + 1, 0);
   auto touching = [](const Vec3& s) { return s[0] != 0 || s[1] != 0 || s[2] != 0; };
-  for (size_t k = 0; k < pa_.size(); ++k)
-    if (touching(ps_[k])) {
-      if (pa_[k] < n) ++count[pa_[k]];
-      if (pb_[k] < n) ++count[pb_[k]];
+  for (const Pair& q : pairs_)
+    if (touching(q.s)) {
+      if (q.a < n) ++count[q.a];
+      if (q.b < n) ++count[q.b];
     }
   for (size_t k = 0; k < wp_.size(); ++k)
     if (touching(ws_[k])) ++count[wp_[k]];
@@ -67,10 +66,10 @@ ContactMemos DemSolver::memos() const {
   for (size_t i = 0; i < n; ++i) m.start[i + 1] = m.start[i] + count[i];
   m.e.resize(m.start[n]);
   std::vector<std::uint32_t> fill(m.start.begin(), m.start.end() - 1);
-  for (size_t k = 0; k < pa_.size(); ++k)
-    if (touching(ps_[k])) {
-      if (pa_[k] < n) m.e[fill[pa_[k]]++] = ContactMemo{p_.id[pb_[k]], ps_[k]};
-      if (pb_[k] < n) m.e[fill[pb_[k]]++] = ContactMemo{p_.id[pa_[k]], ps_[k]};
+  for (const Pair& q : pairs_)
+    if (touching(q.s)) {
+      if (q.a < n) m.e[fill[q.a]++] = ContactMemo{p_.id[q.b], q.s};
+      if (q.b < n) m.e[fill[q.b]++] = ContactMemo{p_.id[q.a], q.s};
     }
   for (size_t k = 0; k < wp_.size(); ++k)
     if (touching(ws_[k])) m.e[fill[wp_[k]]++] = ContactMemo{particles::wall_partner(wf_[k]), ws_[k]};
@@ -113,20 +112,18 @@ void DemSolver::check_domain() {
                                 "stiffness, or the particle was placed outside",
                                 static_cast<long long>(glob.id), info[0], info[1], info[2], info[3], info[4], info[5]));
   }
-  // Compact (memos follow their particles).
-  ContactMemos kept;
-  for (size_t i = 0; i < n; ++i) {
-    if (!keep[i]) {
-      ++removed;
-      continue;
-    }
-    if (dst != i) p_.move(i, dst);
-    if (memos_.start.size() == n + 1)
-      for (auto k = memos_.start[i]; k < memos_.start[i + 1]; ++k) kept.e.push_back(memos_.e[k]);
-    kept.start.push_back(static_cast<std::uint32_t>(kept.e.size()));
-    ++dst;
-  }
+  // Compact (memos follow their particles), only when something left.
+  for (size_t i = 0; i < n; ++i) removed += keep[i] ? 0 : 1;
   if (removed) {
+    ContactMemos kept;
+    for (size_t i = 0; i < n; ++i) {
+      if (!keep[i]) continue;
+      if (dst != i) p_.move(i, dst);
+      if (memos_.start.size() == n + 1)
+        for (auto k = memos_.start[i]; k < memos_.start[i + 1]; ++k) kept.e.push_back(memos_.e[k]);
+      kept.start.push_back(static_cast<std::uint32_t>(kept.e.size()));
+      ++dst;
+    }
     p_.resize(dst);
     p_.set_n_owned(dst);
     memos_ = std::move(kept);
@@ -135,14 +132,15 @@ void DemSolver::check_domain() {
   removed_ += removed;
 }
 
-void DemSolver::refresh() {
-  if (!ghosts_fresh_) halo_.gather(p_);
-  rebuild();
-  ghosts_fresh_ = true;
-}
+void DemSolver::refresh() { rebuild(); }
 
 void DemSolver::rebuild() {
   memos_ = memos();
+  // The lists are rebuilt below; freeing them now keeps the peak memory down.
+  std::vector<Pair>().swap(pairs_);
+  std::vector<std::uint32_t>().swap(wp_);
+  std::vector<std::uint8_t>().swap(wf_);
+  std::vector<Vec3>().swap(ws_);
   p_.clear_ghosts();
   check_domain();
   long long sent = static_cast<long long>(comm::migrate(dec_, p_, memos_));
@@ -177,6 +175,7 @@ void DemSolver::sort_spatially() {
   order_keys(n);
   std::vector<std::uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0);
+  if (std::is_sorted(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return before(a, b); })) return;
   std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return before(a, b); });
   p_.permute_owned(order);
   ContactMemos m;
@@ -228,9 +227,9 @@ void DemSolver::build_lists() {
         if (memos_.e[k].partner == partner) return memos_.e[k].spring;
     return Vec3{0, 0, 0};
   };
-  pa_.clear();
-  pb_.clear();
-  ps_.clear();
+  // Size the new list from the last one (no doubling as it grows).
+  std::vector<Pair>().swap(pairs_);
+  pairs_.reserve(last_pairs_ + last_pairs_ / 16 + 64);
   for (size_t i = 0; i < n; ++i) {
     const Int3 c = cell_of(p_.x[i]);
     for (Int k = std::max<Int>(0, c[2] - 1); k <= std::min<Int>(nb[2] - 1, c[2] + 1); ++k)
@@ -246,36 +245,18 @@ void DemSolver::build_lists() {
             for (int d = 0; d < 3; ++d) r2 += (p_.x[o][d] - p_.x[i][d]) * (p_.x[o][d] - p_.x[i][d]);
             if (r2 >= cut * cut) continue;
             const bool i_first = before(static_cast<std::uint32_t>(i), o);
-            pa_.push_back(i_first ? static_cast<std::uint32_t>(i) : o);
-            pb_.push_back(i_first ? o : static_cast<std::uint32_t>(i));
-            ps_.push_back(spring_of(i, p_.id[o]));
+            const std::uint32_t a = i_first ? static_cast<std::uint32_t>(i) : o, b = i_first ? o : static_cast<std::uint32_t>(i);
+            const Real ma = p_.m[a], mb = p_.m[b];
+            pairs_.push_back(Pair{a, b, std::sqrt(ma * mb / (ma + mb)), spring_of(i, p_.id[o])});
           }
         }
   }
   // Deterministic order: by (first particle, second particle) in (bin, id) order, the same on any
   // number of ranks; owned particles are already in that order, so the loop walks memory forwards.
-  {
-    std::vector<std::uint32_t> perm(pa_.size());
-    std::iota(perm.begin(), perm.end(), 0);
-    std::sort(perm.begin(), perm.end(), [&](std::uint32_t a, std::uint32_t b) {
-      return pa_[a] != pa_[b] ? before(pa_[a], pa_[b]) : before(pb_[a], pb_[b]);
-    });
-    std::vector<std::uint32_t> a(perm.size()), b(perm.size());
-    std::vector<Vec3> sp(perm.size());
-    for (size_t k = 0; k < perm.size(); ++k) {
-      a[k] = pa_[perm[k]];
-      b[k] = pb_[perm[k]];
-      sp[k] = ps_[perm[k]];
-    }
-    pa_.swap(a);
-    pb_.swap(b);
-    ps_.swap(sp);
-  }
-  pq_.resize(pa_.size());
-  for (size_t k = 0; k < pa_.size(); ++k) {
-    const Real ma = p_.m[pa_[k]], mb = p_.m[pb_[k]];
-    pq_[k] = std::sqrt(ma * mb / (ma + mb));
-  }
+  std::sort(pairs_.begin(), pairs_.end(),
+            [&](const Pair& x, const Pair& y) { return x.a != y.a ? before(x.a, y.a) : before(x.b, y.b); });
+  if (pairs_.capacity() > pairs_.size() + pairs_.size() / 4 + 1024) pairs_.shrink_to_fit();
+  last_pairs_ = pairs_.size();
   // Wall contacts: owned particles (already in (bin, id) order) within the skin of a wall, by face.
   wp_.clear();
   wf_.clear();
@@ -301,13 +282,13 @@ void DemSolver::compute_forces(Real dt) {
     p_.tq[i] = {0, 0, 0};
   }
   const ContactLaw& L = par_.law;
-  for (size_t k = 0; k < pa_.size(); ++k) {
-    const std::uint32_t a = pa_[k], b = pb_[k];
+  for (Pair& q : pairs_) {
+    const std::uint32_t a = q.a, b = q.b;
     const Vec3 dx{p_.x[b][0] - p_.x[a][0], p_.x[b][1] - p_.x[a][1], p_.x[b][2] - p_.x[a][2]};
     const Real ra = 0.5 * p_.d[a], rb = 0.5 * p_.d[b], rs = ra + rb;
     const Real r2 = dot(dx, dx);
     if (r2 >= rs * rs) {
-      ps_[k] = {0, 0, 0};
+      q.s = {0, 0, 0};
       continue;
     }
     const Real r = std::sqrt(r2), ir = 1 / r;
@@ -316,7 +297,7 @@ void DemSolver::compute_forces(Real dt) {
     const Vec3 wn = cross(wsum, nv);
     const Vec3 vrel{p_.v[a][0] - p_.v[b][0] + wn[0], p_.v[a][1] - p_.v[b][1] + wn[1], p_.v[a][2] - p_.v[b][2] + wn[2]};
     Vec3 ft;
-    const Vec3 F = contact_force(L, pq_[k], nv, rs - r, vrel, ps_[k], dt, ft);
+    const Vec3 F = contact_force(L, q.sq, nv, rs - r, vrel, q.s, dt, ft);
     const Vec3 t = cross(nv, ft);
     // ghosts have accumulators too (never read): no branch in the hot loop
     for (int c = 0; c < 3; ++c) {
@@ -350,7 +331,6 @@ void DemSolver::compute_forces(Real dt) {
 }
 
 void DemSolver::step(Real dt) {
-  if (!ghosts_fresh_) halo_.gather(p_);
   compute_forces(dt);
   const size_t n = p_.n_owned();
   double disp2 = 0;
@@ -369,9 +349,8 @@ void DemSolver::step(Real dt) {
   // Two particles approaching each other close the gap by at most twice the largest displacement.
   if (!std::isfinite(disp2) || 4 * disp2 > skin_ * skin_) {
     rebuild();
-    ghosts_fresh_ = true;
   } else {
-    ghosts_fresh_ = false;
+    halo_.gather(p_);  // ghosts at the new positions: statistics and the next step see a consistent state
   }
 }
 
@@ -387,8 +366,8 @@ DemStats DemSolver::stats() const {
     loc[4] += p_.m[i];
   }
   double ov = 0;
-  for (size_t k = 0; k < pa_.size(); ++k) {
-    const std::uint32_t a = pa_[k], b = pb_[k];
+  for (const Pair& q : pairs_) {
+    const std::uint32_t a = q.a, b = q.b;
     if (a >= n) continue;  // count each pair once: on the rank owning its smaller id
     Vec3 dx{p_.x[b][0] - p_.x[a][0], p_.x[b][1] - p_.x[a][1], p_.x[b][2] - p_.x[a][2]};
     const Real o = 0.5 * (p_.d[a] + p_.d[b]) - std::sqrt(dot(dx, dx));
@@ -419,8 +398,7 @@ DemStats DemSolver::stats() const {
 }
 
 size_t DemSolver::bytes() const {
-  return p_.bytes() + (pa_.capacity() + pb_.capacity() + wp_.capacity()) * 4 + pq_.capacity() * sizeof(Real) +
-         (ps_.capacity() + ws_.capacity() +
+  return p_.bytes() + pairs_.capacity() * sizeof(Pair) + wp_.capacity() * 4 + (ws_.capacity() +
          x_build_.capacity()) * sizeof(Vec3) + wf_.capacity();
 }
 

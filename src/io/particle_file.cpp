@@ -119,22 +119,34 @@ long long read_particles(MPI_Comm comm, const std::string& path, const std::stri
   MPI_Comm_size(comm, &size);
   const PetscInt n = static_cast<PetscInt>(total / size + (rank < total % size ? 1 : 0));
   CFD_PETSC(PetscViewerHDF5PushGroup(v, "/particles"));
-  const auto id = get(v, comm, "id", 1, n), x = get(v, comm, "position", 3, n), u = get(v, comm, "velocity", 3, n),
-             w = get(v, comm, "omega", 3, n), d = get(v, comm, "diameter", 1, n), m = get(v, comm, "mass", 1, n);
+  // One dataset at a time, straight into the store (the peak is one dataset's Vec, not the whole file).
   auto& p = dem.particles();
-  std::vector<Real> T, cp;
+  const size_t first = p.n_owned();
+  p.resize(first + n);
+  p.set_n_owned(first + n);
+  auto load = [&](const char* name, int bs, auto&& put) {
+    const std::vector<Real> a = get(v, comm, name, bs, n);
+    for (PetscInt i = 0; i < n; ++i) put(first + i, &a[static_cast<size_t>(bs) * i]);
+  };
+  load("id", 1, [&](size_t i, const Real* a) { p.id[i] = static_cast<particles::Id>(a[0]); });
+  load("position", 3, [&](size_t i, const Real* a) { p.x[i] = {a[0], a[1], a[2]}; });
+  load("velocity", 3, [&](size_t i, const Real* a) { p.v[i] = {a[0], a[1], a[2]}; });
+  load("omega", 3, [&](size_t i, const Real* a) { p.w[i] = {a[0], a[1], a[2]}; });
+  load("diameter", 1, [&](size_t i, const Real* a) { p.d[i] = a[0]; });
+  load("mass", 1, [&](size_t i, const Real* a) { p.m[i] = a[0]; });
   if (p.thermal()) {
-    T = get(v, comm, "temperature", 1, n);
-    cp = get(v, comm, "heat_capacity", 1, n);
+    load("temperature", 1, [&](size_t i, const Real* a) { p.T[i] = a[0]; });
+    load("heat_capacity", 1, [&](size_t i, const Real* a) { p.cp[i] = a[0]; });
   }
   particles::ContactMemos memos;
-  memos.start.assign(p.n_owned() + 1, 0);  // particles already present carry no history
+  memos.start.assign(first + 1, 0);  // particles already present carry no history
   if (has_contacts) {
     const auto count = get(v, comm, "contact_count", 1, n);
     long long mine = 0;
     for (auto c : count) mine += static_cast<long long>(c);
     std::vector<Real> rows;
     if (m_total > 0) rows = get(v, comm, "contacts", 4, static_cast<PetscInt>(mine));
+    memos.e.reserve(static_cast<size_t>(mine));
     size_t k = 0;
     for (PetscInt i = 0; i < n; ++i) {
       for (long long c = 0; c < static_cast<long long>(count[i]); ++c, k += 4)
@@ -142,17 +154,10 @@ long long read_particles(MPI_Comm comm, const std::string& path, const std::stri
       memos.start.push_back(static_cast<std::uint32_t>(memos.e.size()));
     }
   } else {
-    memos.start.resize(p.n_owned() + n + 1, 0);
+    memos.start.resize(first + n + 1, 0);
   }
   CFD_PETSC(PetscViewerHDF5PopGroup(v));
   CFD_PETSC(PetscViewerDestroy(&v));
-  for (PetscInt i = 0; i < n; ++i) {
-    const Real dia = d[i], rho = m[i] / (M_PI * dia * dia * dia / 6);
-    p.add_owned(static_cast<particles::Id>(id[i]), {x[3 * i], x[3 * i + 1], x[3 * i + 2]},
-                {u[3 * i], u[3 * i + 1], u[3 * i + 2]}, dia, rho, p.thermal() ? T[i] : 0, p.thermal() ? cp[i] : 0);
-    p.w.back() = {w[3 * i], w[3 * i + 1], w[3 * i + 2]};
-    p.m.back() = m[i];  // exactly as stored
-  }
   dem.set_memos(std::move(memos));
   return total;
 }

@@ -23,6 +23,21 @@ void ParticleStore::add_owned(Id pid, const Vec3& pos, const Vec3& vel, Real dia
   n_owned_ = id.size();
 }
 
+void ParticleStore::reserve(size_t n) {
+  id.reserve(n);
+  x.reserve(n);
+  v.reserve(n);
+  w.reserve(n);
+  d.reserve(n);
+  m.reserve(n);
+  f.reserve(n);
+  tq.reserve(n);
+  if (thermal_) {
+    T.reserve(n);
+    cp.reserve(n);
+  }
+}
+
 void ParticleStore::resize(size_t n) {
   id.resize(n);
   x.resize(n);

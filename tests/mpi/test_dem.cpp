@@ -298,6 +298,7 @@ TEST(Dem, SameRunOnAllRanksAndOnOneAgreesToRoundOff) {
     std::printf("  1 vs N ranks after %d steps (%lld contacts, %lld sent between ranks): max |dx| %.1e m, |dv| %.1e m/s\n",
                 steps, sN.contacts, sN.migrated, dx, dv);
     EXPECT_GT(sN.contacts, 100);
+    EXPECT_EQ(sN.contacts, s1.contacts);
     EXPECT_LT(dx, 1e-12);
     EXPECT_LT(dv, 1e-10);
   }

@@ -59,12 +59,12 @@ inline Vec3 contact_force(const ContactLaw& L, Real sq, const Vec3& n, Real delt
   const Vec3 vt{vrel[0] - vn * n[0], vrel[1] - vn * n[1], vrel[2] - vn * n[2]};
   const Real fn = L.k_n * delta + L.c_n * sq * vn;  // along -n on a
   // Keep the spring in the tangent plane as the contact rotates, at its old length.
-  const Real s2 = dot(s, s);
-  if (s2 > 0) {
-    const Real sn = dot(s, n);
-    // rescale factor 1/sqrt(1 - x), x = sn^2/s2; a step turns a contact by a tiny angle, so x is tiny and
+  const Real sn = dot(s, n);
+  const Real sn2 = sn * sn, s2 = dot(s, s);
+  if (sn2 > 1e-12 * s2) {  // turned enough to matter: skipping changes |s| by less than 5e-13
+    // rescale factor 1/sqrt(1 - x), x = sn^2/s2; a step turns a contact by a tiny angle, so x is small and
     // the series (exact to round-off for x < 1e-5) spares a square root in the hottest loop
-    const Real x = sn * sn / s2;
+    const Real x = sn2 / s2;
     const Real k = x < 1e-5 ? 1 + x * (0.5 + 0.375 * x) : (x < 1 ? 1 / std::sqrt(1 - x) : 0);
     s = {(s[0] - sn * n[0]) * k, (s[1] - sn * n[1]) * k, (s[2] - sn * n[2]) * k};
   }

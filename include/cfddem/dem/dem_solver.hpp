@@ -93,17 +93,20 @@ class DemSolver {
   particles::ContactMemos memos_;
   Real skin_ = 0, width_ = 0, d_max_ = 0;
   std::vector<Vec3> x_build_;  // owned positions at the last rebuild
-  // particle pairs (local indices, a has the smaller id) and wall contacts
-  std::vector<std::uint32_t> pa_, pb_;
-  std::vector<Vec3> ps_;
-  std::vector<Real> pq_;  // square root of each pair's reduced mass
+  // particle pairs within the cutoff (local indices, a first in (bin, id) order) and wall contacts
+  struct Pair {
+    std::uint32_t a, b;
+    Real sq;  // square root of the reduced mass [sqrt(kg)]
+    Vec3 s;   // tangential spring [m]
+  };
+  std::vector<Pair> pairs_;
+  size_t last_pairs_ = 0;  // pair count of the last build (sizes the next)
   std::vector<std::uint64_t> key_;  // bin of each particle (owned and ghost) at the last rebuild
   std::vector<std::uint32_t> wp_;
   std::vector<std::uint8_t> wf_;
   std::vector<Vec3> ws_;
   std::array<Real, 6> wall_pos_{};
   long long rebuilds_ = 0, removed_ = 0, migrated_ = 0;
-  bool ghosts_fresh_ = false;
 };
 
 }  // namespace cfddem::dem

@@ -29,6 +29,8 @@ class ParticleStore {
                  Real heat_capacity = 0);
   // Drops all ghosts (before a migration or halo rebuild).
   void clear_ghosts() { resize(n_owned_); }
+  // Reserves room for n particles in every array.
+  void reserve(size_t n);
   // Resizes every array; new entries are zero. Owned count is set separately.
   void resize(size_t n);
   void set_n_owned(size_t n) { n_owned_ = n; }
@@ -71,9 +73,9 @@ struct ContactMemo {
 struct ContactMemos {
   std::vector<std::uint32_t> start{0};
   std::vector<ContactMemo> e;
-  void clear() {
-    start.assign(1, 0);
-    e.clear();
+  void clear() {  // and frees the memory
+    std::vector<std::uint32_t>{0}.swap(start);
+    std::vector<ContactMemo>{}.swap(e);
   }
 };
 // Partner code of wall face f (0..5): below every particle id.
