@@ -49,7 +49,8 @@ size_t unpack(ParticleStore& p, size_t i, const double* b) {
 }
 
 // Alltoall of counts, then Alltoallv of the doubles grouped by destination.
-std::vector<double> exchange_doubles(MPI_Comm comm, const std::vector<std::vector<double>>& out) {
+// Empties out (its memory is released as soon as it is copied).
+std::vector<double> exchange_doubles(MPI_Comm comm, std::vector<std::vector<double>>& out) {
   const int size = static_cast<int>(out.size());
   std::vector<int> scount(size), rcount(size), sdisp(size + 1, 0), rdisp(size + 1, 0);
   for (int r = 0; r < size; ++r) {
@@ -63,7 +64,10 @@ std::vector<double> exchange_doubles(MPI_Comm comm, const std::vector<std::vecto
     rdisp[r + 1] = rdisp[r] + rcount[r];
   }
   std::vector<double> sbuf(sdisp[size]), rbuf(rdisp[size]);
-  for (int r = 0; r < size; ++r) std::copy(out[r].begin(), out[r].end(), sbuf.begin() + sdisp[r]);
+  for (int r = 0; r < size; ++r) {
+    std::copy(out[r].begin(), out[r].end(), sbuf.begin() + sdisp[r]);
+    std::vector<double>().swap(out[r]);
+  }
   CFD_MPI(MPI_Alltoallv(sbuf.data(), scount.data(), sdisp.data(), MPI_DOUBLE, rbuf.data(), rcount.data(),
                         rdisp.data(), MPI_DOUBLE, comm));
   return rbuf;
@@ -110,6 +114,7 @@ size_t migrate(const Decomposition& dec, ParticleStore& p, ContactMemos& memos) 
     pos += rec + 4 * nm;
     ++count;
   }
+  p.reserve(dst + count);  // exact: resize alone would double the capacity
   p.resize(dst + count);
   pos = 0;
   for (size_t a = 0; a < count; ++a) {
@@ -168,6 +173,7 @@ void HaloPlan::build(const Decomposition& dec, ParticleStore& p, Real width) {
       recv_start_.push_back(recv_start_.back() + rcount[r]);
     }
   const size_t ng = in.size() / rec;
+  p.reserve(n + ng);
   p.resize(n + ng);
   for (size_t g = 0; g < ng; ++g) unpack(p, n + g, &in[g * rec]);
 }

@@ -227,36 +227,41 @@ void DemSolver::build_lists() {
         if (memos_.e[k].partner == partner) return memos_.e[k].spring;
     return Vec3{0, 0, 0};
   };
-  // Size the new list from the last one (no doubling as it grows).
-  std::vector<Pair>().swap(pairs_);
-  pairs_.reserve(last_pairs_ + last_pairs_ / 16 + 64);
-  for (size_t i = 0; i < n; ++i) {
-    const Int3 c = cell_of(p_.x[i]);
-    for (Int k = std::max<Int>(0, c[2] - 1); k <= std::min<Int>(nb[2] - 1, c[2] + 1); ++k)
-      for (Int j = std::max<Int>(0, c[1] - 1); j <= std::min<Int>(nb[1] - 1, c[1] + 1); ++j)
-        for (Int l = std::max<Int>(0, c[0] - 1); l <= std::min<Int>(nb[0] - 1, c[0] + 1); ++l) {
-          const size_t cc = (k * nb[1] + j) * nb[0] + l;
-          for (auto q = head[cc]; q < head[cc + 1]; ++q) {
-            const std::uint32_t o = order[q];
-            if (o == i) continue;
-            if (o < n && before(o, i)) continue;  // owned pair: found from its first particle
-            const Real cut = 0.5 * (p_.d[i] + p_.d[o]) + skin_;
-            Real r2 = 0;
-            for (int d = 0; d < 3; ++d) r2 += (p_.x[o][d] - p_.x[i][d]) * (p_.x[o][d] - p_.x[i][d]);
-            if (r2 >= cut * cut) continue;
-            const bool i_first = before(static_cast<std::uint32_t>(i), o);
-            const std::uint32_t a = i_first ? static_cast<std::uint32_t>(i) : o, b = i_first ? o : static_cast<std::uint32_t>(i);
-            const Real ma = p_.m[a], mb = p_.m[b];
-            pairs_.push_back(Pair{a, b, std::sqrt(ma * mb / (ma + mb)), spring_of(i, p_.id[o])});
+  // Two passes over the cell lists: count, then fill a list of exactly that size (a growing vector
+  // would hold up to three times the memory while it doubles).
+  auto scan = [&](auto&& emit) {
+    for (size_t i = 0; i < n; ++i) {
+      const Int3 c = cell_of(p_.x[i]);
+      for (Int k = std::max<Int>(0, c[2] - 1); k <= std::min<Int>(nb[2] - 1, c[2] + 1); ++k)
+        for (Int j = std::max<Int>(0, c[1] - 1); j <= std::min<Int>(nb[1] - 1, c[1] + 1); ++j)
+          for (Int l = std::max<Int>(0, c[0] - 1); l <= std::min<Int>(nb[0] - 1, c[0] + 1); ++l) {
+            const size_t cc = (k * nb[1] + j) * nb[0] + l;
+            for (auto q = head[cc]; q < head[cc + 1]; ++q) {
+              const std::uint32_t o = order[q];
+              if (o == i) continue;
+              if (o < n && before(o, static_cast<std::uint32_t>(i))) continue;  // owned pair: found from its first particle
+              const Real cut = 0.5 * (p_.d[i] + p_.d[o]) + skin_;
+              Real r2 = 0;
+              for (int d = 0; d < 3; ++d) r2 += (p_.x[o][d] - p_.x[i][d]) * (p_.x[o][d] - p_.x[i][d]);
+              if (r2 < cut * cut) emit(static_cast<std::uint32_t>(i), o);
+            }
           }
-        }
-  }
+    }
+  };
+  size_t count = 0;
+  scan([&](std::uint32_t, std::uint32_t) { ++count; });
+  std::vector<Pair>().swap(pairs_);
+  pairs_.reserve(count);
+  scan([&](std::uint32_t i, std::uint32_t o) {
+    const bool i_first = before(i, o);
+    const std::uint32_t a = i_first ? i : o, b = i_first ? o : i;
+    const Real ma = p_.m[a], mb = p_.m[b];
+    pairs_.push_back(Pair{a, b, std::sqrt(ma * mb / (ma + mb)), spring_of(i, p_.id[o])});
+  });
   // Deterministic order: by (first particle, second particle) in (bin, id) order, the same on any
   // number of ranks; owned particles are already in that order, so the loop walks memory forwards.
   std::sort(pairs_.begin(), pairs_.end(),
             [&](const Pair& x, const Pair& y) { return x.a != y.a ? before(x.a, y.a) : before(x.b, y.b); });
-  if (pairs_.capacity() > pairs_.size() + pairs_.size() / 4 + 1024) pairs_.shrink_to_fit();
-  last_pairs_ = pairs_.size();
   // Wall contacts: owned particles (already in (bin, id) order) within the skin of a wall, by face.
   wp_.clear();
   wf_.clear();

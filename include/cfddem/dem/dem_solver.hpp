@@ -100,7 +100,6 @@ class DemSolver {
     Vec3 s;   // tangential spring [m]
   };
   std::vector<Pair> pairs_;
-  size_t last_pairs_ = 0;  // pair count of the last build (sizes the next)
   std::vector<std::uint64_t> key_;  // bin of each particle (owned and ghost) at the last rebuild
   std::vector<std::uint32_t> wp_;
   std::vector<std::uint8_t> wf_;
