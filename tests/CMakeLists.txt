@@ -12,6 +12,12 @@ foreach(np 1 2 4)
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
 endforeach()
 
+# Migration through rank corners needs a 2 x 2 x 2 split: the migration test once more at 8 ranks.
+add_test(NAME dem_migration_np8
+         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 8 --oversubscribe $<TARGET_FILE:cfddem_tests> --gtest_filter=Dem.Migration*)
+set_tests_properties(dem_migration_np8 PROPERTIES PROCESSORS 2 TIMEOUT 600
+  ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
+
 # Long runs (tens of seconds), once at 2 ranks.
 add_test(NAME dem_settled_bed_np2
          COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe $<TARGET_FILE:cfddem_tests> --gtest_filter=DemSlow.*)

@@ -29,8 +29,10 @@ mpirun = os.environ.get("MPIEXEC", "mpirun")
 subprocess.run([mpirun, "-np", "2", "--oversubscribe", exe, case], check=True)
 xdmf = os.path.join(work, "out", "fields.xdmf")
 root = ET.parse(xdmf).getroot()
-steps = root.findall(".//Grid[@GridType='Uniform']")
+# with particles, each time is a spatial collection of the gas grid and the particle cloud
+steps = root.findall("./Domain/Grid/Grid")
 assert len(steps) == 3, f"expected 3 snapshots (t = 0, 0.01, 0.02), found {len(steps)}"
+assert all(len(g.findall("Grid[@GridType='Uniform']")) == 2 for g in steps), "each time should hold gas and particles"
 times = [float(g.find("Time").get("Value")) for g in steps]
 assert np.allclose(times, [0, 0.01, 0.02]), times
 n = 0

@@ -75,6 +75,26 @@ void SnapshotWriter::write_particles(PetscViewer v) {
   counts_.push_back(io::write_particles(v, gas_.grid().comm(), *dem_, false));
 }
 
+// The particles of snapshot s as an XDMF point-cloud grid (empty when there are none).
+std::string SnapshotWriter::particle_grid(size_t s, bool with_time) const {
+  const long long n = counts_[s];
+  if (n == 0) return "";
+  auto item = [&](const char* name, int comps) {
+    return format("     <DataItem Dimensions=\"%lld%s\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">%s:/particles/%s</DataItem>\n",
+                  n, comps == 3 ? " 3" : "", files_[s].c_str(), name);
+  };
+  std::string x = format("   <Grid Name=\"particles\" GridType=\"Uniform\">\n");
+  if (with_time) x += "    <Time Value=\"" + format("%.10g", times_[s]) + "\"/>\n";
+  x += format("    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%lld\"/>\n", n);
+  x += "    <Geometry GeometryType=\"XYZ\">\n" + item("position", 3) + "    </Geometry>\n";
+  std::vector<std::pair<const char*, int>> attrs = {{"id", 1}, {"diameter", 1}, {"velocity", 3}, {"omega", 3}};
+  if (dem_->particles().thermal()) attrs.push_back({"temperature", 1});
+  for (auto& [name, comps] : attrs)
+    x += std::string("    <Attribute Name=\"") + name + "\" AttributeType=\"" + (comps == 3 ? "Vector" : "Scalar") +
+         "\" Center=\"Node\">\n" + item(name, comps) + "    </Attribute>\n";
+  return x + "   </Grid>\n";
+}
+
 void SnapshotWriter::write_particles_xdmf() const {
   int rank = 0;
   MPI_Comm_rank(gas_.grid().comm(), &rank);
@@ -83,24 +103,7 @@ void SnapshotWriter::write_particles_xdmf() const {
     std::ofstream x(tmp);
     x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
       << "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-    for (size_t s = 0; s < files_.size(); ++s) {
-      const long long n = counts_[s];
-      if (n == 0) continue;
-      auto item = [&](const char* name, int comps) {
-        return format("     <DataItem Dimensions=\"%lld%s\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">%s:/particles/%s</DataItem>\n",
-                      n, comps == 3 ? " 3" : "", files_[s].c_str(), name);
-      };
-      x << "   <Grid Name=\"p" << s << "\" GridType=\"Uniform\">\n"
-        << "    <Time Value=\"" << format("%.10g", times_[s]) << "\"/>\n"
-        << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\"/>\n"
-        << "    <Geometry GeometryType=\"XYZ\">\n" << item("position", 3) << "    </Geometry>\n";
-      std::vector<std::pair<const char*, int>> attrs = {{"id", 1}, {"diameter", 1}, {"velocity", 3}, {"omega", 3}};
-      if (dem_->particles().thermal()) attrs.push_back({"temperature", 1});
-      for (auto& [name, comps] : attrs)
-        x << "    <Attribute Name=\"" << name << "\" AttributeType=\"" << (comps == 3 ? "Vector" : "Scalar")
-          << "\" Center=\"Node\">\n" << item(name, comps) << "    </Attribute>\n";
-      x << "   </Grid>\n";
-    }
+    for (size_t s = 0; s < files_.size(); ++s) x << particle_grid(s, true);
     x << "  </Grid>\n </Domain>\n</Xdmf>\n";
   }
   commit_file(gas_.grid().comm(), tmp, path);
@@ -119,9 +122,15 @@ void SnapshotWriter::write_xdmf() const {
     x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
       << "  <Grid Name=\"gas\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
     for (size_t s = 0; s < files_.size(); ++s) {
-      x << "   <Grid Name=\"t" << s << "\" GridType=\"Uniform\">\n"
-        << "    <Time Value=\"" << format("%.10g", times_[s]) << "\"/>\n"
-        << "    <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\""
+      // With particles, each time is a spatial collection of the gas grid and the particle cloud.
+      const std::string particles = dem_ ? particle_grid(s, false) : "";
+      if (!particles.empty())
+        x << "   <Grid Name=\"t" << s << "\" GridType=\"Collection\" CollectionType=\"Spatial\">\n"
+          << "    <Time Value=\"" << format("%.10g", times_[s]) << "\"/>\n";
+      x << "   <Grid Name=\"" << (particles.empty() ? format("t%d", static_cast<int>(s)) : std::string("gas"))
+        << "\" GridType=\"Uniform\">\n";
+      if (particles.empty()) x << "    <Time Value=\"" << format("%.10g", times_[s]) << "\"/>\n";
+      x << "    <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\""
         << format("%d %d %d", static_cast<int>(n[2] + 1), static_cast<int>(n[1] + 1), static_cast<int>(n[0] + 1)) << "\"/>\n"
         << "    <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n"
         << "     <DataItem Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">"
@@ -138,6 +147,7 @@ void SnapshotWriter::write_xdmf() const {
       x << "    <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Cell\">\n"
         << "     <DataItem Dimensions=\"" << cells << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">"
         << files_[s] << ":/velocity</DataItem>\n    </Attribute>\n   </Grid>\n";
+      if (!particles.empty()) x << particles << "   </Grid>\n";
     }
     x << "  </Grid>\n </Domain>\n</Xdmf>\n";
   }

@@ -14,7 +14,7 @@ namespace cfddem::io {
 class SnapshotWriter {
  public:
   // Collective. Creates the directory. With dem, each snapshot also holds the particles (group
-  // /particles) and particles.xdmf lists them as a point cloud.
+  // /particles); fields.xdmf shows them beside the gas at each time, and particles.xdmf alone.
   SnapshotWriter(gas::GasSolver& gas, const std::string& directory, const dem::DemSolver* dem = nullptr);
   ~SnapshotWriter();
   // Collective: writes fields_<index>.h5 and rewrites fields.xdmf.
@@ -26,6 +26,7 @@ class SnapshotWriter {
   void write_xdmf() const;
   void write_particles(PetscViewer v);
   void write_particles_xdmf() const;
+  std::string particle_grid(size_t s, bool with_time) const;
   gas::GasSolver& gas_;
   const dem::DemSolver* dem_;
   std::vector<long long> counts_;  // particles in each snapshot
