@@ -17,7 +17,7 @@ dem::DemParams dem_params(const config::CaseConfig& cfg) {
   Real m_min = 1e300;
   for (const auto& g : pc.groups) {
     m_min = std::min(m_min, g.density * M_PI * std::pow(g.diameter, 3) / 6);
-    for (const auto& k : g.sizes) m_min = std::min(m_min, g.density * M_PI * std::pow(k.diameter, 3) / 6);
+    for (const auto& c : g.sizes) m_min = std::min(m_min, g.density * M_PI * std::pow(c.diameter, 3) / 6);
   }
   Real k_n = pc.contact.k_n;
   if (k_n <= 0 && pc.groups.empty())
@@ -40,6 +40,46 @@ dem::DemParams dem_params(const config::CaseConfig& cfg) {
   return p;
 }
 
+// The case's particle groups, inserted with ids from next on.
+void insert_groups(const config::CaseConfig& cfg, const comm::Decomposition& dec, dem::DemSolver& dem, particles::Id next) {
+  for (size_t k = 0; k < cfg.particles.groups.size(); ++k) {
+    const auto& g = cfg.particles.groups[k];
+    dem::Species sp;
+    sp.diameters = {g.diameter};
+    if (!g.sizes.empty()) {
+      sp.diameters.clear();
+      sp.fractions.clear();
+      for (const auto& c : g.sizes) {
+        sp.diameters.push_back(c.diameter);
+        sp.fractions.push_back(c.fraction);
+      }
+    }
+    sp.density = g.density;
+    sp.heat_capacity = g.heat_capacity;
+    sp.temperature = g.temperature;
+    sp.velocity = g.velocity;
+    const std::string key = format("particles.groups[%d]", static_cast<int>(k));
+    if (g.insert == config::Insertion::Lattice) {
+      next += dem::insert_lattice(dec, dem.particles(), sp, g.region.lo, g.region.hi,
+                                  g.spacing > 0 ? g.spacing : *std::max_element(sp.diameters.begin(), sp.diameters.end()), next);
+    } else {
+      long long n = g.count;
+      if (n == 0) {
+        Real vol = 1;
+        for (int d = 0; d < 3; ++d) vol *= g.region.hi[d] - g.region.lo[d];
+        Real mean_v = 0, wsum = 0;  // mean particle volume over the number distribution
+        for (size_t c = 0; c < sp.diameters.size(); ++c) {
+          mean_v += sp.fractions[c] * M_PI * std::pow(sp.diameters[c], 3) / 6;
+          wsum += sp.fractions[c];
+        }
+        n = std::llround(g.solids_fraction * vol / (mean_v / wsum));
+      }
+      next += dem::insert_random(dec, dem.particles(), sp, g.region.lo, g.region.hi, n,
+                                 static_cast<std::uint64_t>(g.seed), next, key);
+    }
+  }
+}
+
 }  // namespace
 
 Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions opt)
@@ -59,42 +99,7 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
       CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &top, 1, MPI_LONG_LONG, MPI_MAX, comm));
       next = top + 1;
     }
-    for (size_t k = 0; k < cfg_.particles.groups.size(); ++k) {
-      const auto& g = cfg_.particles.groups[k];
-      dem::Species sp;
-      sp.diameters = {g.diameter};
-      if (!g.sizes.empty()) {
-        sp.diameters.clear();
-        sp.fractions.clear();
-        for (const auto& k : g.sizes) {
-          sp.diameters.push_back(k.diameter);
-          sp.fractions.push_back(k.fraction);
-        }
-      }
-      sp.density = g.density;
-      sp.heat_capacity = g.heat_capacity;
-      sp.temperature = g.temperature;
-      sp.velocity = g.velocity;
-      const std::string key = format("particles.groups[%d]", static_cast<int>(k));
-      if (g.insert == config::Insertion::Lattice) {
-        next += dem::insert_lattice(*dec_, dem_->particles(), sp, g.region.lo, g.region.hi,
-                                    g.spacing > 0 ? g.spacing : *std::max_element(sp.diameters.begin(), sp.diameters.end()), next);
-      } else {
-        long long n = g.count;
-        if (n == 0) {
-          Real vol = 1;
-          for (int d = 0; d < 3; ++d) vol *= g.region.hi[d] - g.region.lo[d];
-          Real mean_v = 0, wsum = 0;  // mean particle volume over the number distribution
-          for (size_t c = 0; c < sp.diameters.size(); ++c) {
-            mean_v += sp.fractions[c] * M_PI * std::pow(sp.diameters[c], 3) / 6;
-            wsum += sp.fractions[c];
-          }
-          n = std::llround(g.solids_fraction * vol / (mean_v / wsum));
-        }
-        next += dem::insert_random(*dec_, dem_->particles(), sp, g.region.lo, g.region.hi, n,
-                                   static_cast<std::uint64_t>(g.seed), next, key);
-      }
-    }
+    insert_groups(cfg_, *dec_, *dem_, next);
     dem_->setup();
     const Real tc = dem_->collision_time();
     dem_dt_ = cfg_.particles.dt > 0 ? cfg_.particles.dt : cfg_.particles.dt_fraction * tc;
