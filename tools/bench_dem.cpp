@@ -110,6 +110,7 @@ int main(int argc, char** argv) {
       for (int s = 0; s < steps; ++s) dem.step(dt);
       CFD_MPI(MPI_Barrier(comm));
       const double sec = wall_time() - t0;
+      log0(comm, "  memory (rss/peak) after the run: " + rss_now() + "\n");
       const auto st = dem.stats();
       double rss = peak_rss_bytes() / 1e6, bytes = static_cast<double>(dem.bytes()) / std::max<size_t>(1, dem.particles().n_owned());
       CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &rss, 1, MPI_DOUBLE, MPI_MAX, comm));

@@ -135,6 +135,24 @@ void DemSolver::check_domain() {
 void DemSolver::refresh() { rebuild(); }
 
 void DemSolver::rebuild() {
+  // Re-sort first and renumber the lists to match, so the contact history is collected in the new order
+  // and never copied to be re-sorted (it is the largest transient of a rebuild).
+  const size_t n = p_.n_owned();
+  order_keys(n);
+  std::vector<std::uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  auto cmp = [&](std::uint32_t a, std::uint32_t b) { return before(a, b); };
+  if (!std::is_sorted(order.begin(), order.end(), cmp)) {
+    std::sort(order.begin(), order.end(), cmp);
+    p_.permute_owned(order);
+    std::vector<std::uint32_t> inv(n);
+    for (std::uint32_t k = 0; k < n; ++k) inv[order[k]] = k;
+    for (Pair& q : pairs_) {
+      if (q.a < n) q.a = inv[q.a];
+      if (q.b < n) q.b = inv[q.b];
+    }
+    for (auto& i : wp_) i = inv[i];
+  }
   memos_ = memos();
   // The lists are rebuilt below; freeing them now keeps the peak memory down.
   std::vector<Pair>().swap(pairs_);

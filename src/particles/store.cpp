@@ -70,10 +70,10 @@ void ParticleStore::move(size_t src, size_t dst) {
 }
 
 void ParticleStore::permute_owned(const std::vector<std::uint32_t>& order) {
-  if (n_ghost() != 0 || order.size() != n_owned_) throw std::logic_error("ParticleStore::permute_owned");
+  if (order.size() != n_owned_) throw std::logic_error("ParticleStore::permute_owned");
   auto apply = [&](auto& a) {
     if (a.empty()) return;
-    auto old = a;
+    std::vector<typename std::decay_t<decltype(a)>::value_type> old(a.begin(), a.begin() + n_owned_);
     for (size_t k = 0; k < order.size(); ++k) a[k] = old[order[k]];
   };
   apply(id);

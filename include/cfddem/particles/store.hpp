@@ -36,7 +36,7 @@ class ParticleStore {
   void set_n_owned(size_t n) { n_owned_ = n; }
   // Moves particle src to slot dst (all attributes).
   void move(size_t src, size_t dst);
-  // Reorders the owned particles: new slot k takes old slot order[k] (only while there are no ghosts).
+  // Reorders the owned particles: new slot k takes old slot order[k] (ghosts stay where they are).
   void permute_owned(const std::vector<std::uint32_t>& order);
 
   // attributes (one contiguous array each)
