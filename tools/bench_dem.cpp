@@ -107,7 +107,12 @@ int main(int argc, char** argv) {
       const long long r0 = dem.rebuilds();
       CFD_MPI(MPI_Barrier(comm));
       const double t0 = wall_time();
-      for (int s = 0; s < steps; ++s) dem.step(dt);
+      const bool trace = std::getenv("CFDDEM_BENCH_TRACE") != nullptr;
+      for (int s = 0; s < steps; ++s) {
+        const long long rb = dem.rebuilds();
+        dem.step(dt);
+        if (trace && dem.rebuilds() != rb) log0(comm, format("  step %d: rebuild, memory %s\n", s, rss_now().c_str()));
+      }
       CFD_MPI(MPI_Barrier(comm));
       const double sec = wall_time() - t0;
       log0(comm, "  memory (rss/peak) after the run: " + rss_now() + "\n");

@@ -1,6 +1,9 @@
 #include "cfddem/dem/dem_solver.hpp"
 
 #include <algorithm>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <limits>
 #include <numeric>
 
@@ -168,6 +171,11 @@ void DemSolver::rebuild() {
   halo_.build(dec_, p_, width_);
   build_lists();
   ++rebuilds_;
+#ifdef __GLIBC__
+  // A rebuild frees tens of MB in the middle of the heap (the contact history, the old lists); hand those
+  // pages back, or every rebuild's peak stacks on the last one's.
+  malloc_trim(0);
+#endif
 }
 
 void DemSolver::order_keys(size_t count) {
