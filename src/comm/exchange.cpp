@@ -49,8 +49,10 @@ size_t unpack(ParticleStore& p, size_t i, const double* b) {
 }
 
 // Alltoall of counts, then Alltoallv of the doubles grouped by destination.
-// Empties out (its memory is released as soon as it is copied).
-std::vector<double> exchange_doubles(MPI_Comm comm, std::vector<std::vector<double>>& out) {
+// Empties out (its memory is released as soon as it is copied). If received is given, it gets the number
+// of doubles that came from each rank.
+std::vector<double> exchange_doubles(MPI_Comm comm, std::vector<std::vector<double>>& out,
+                                     std::vector<int>* received = nullptr) {
   const int size = static_cast<int>(out.size());
   std::vector<int> scount(size), rcount(size), sdisp(size + 1, 0), rdisp(size + 1, 0);
   for (int r = 0; r < size; ++r) {
@@ -59,6 +61,7 @@ std::vector<double> exchange_doubles(MPI_Comm comm, std::vector<std::vector<doub
     scount[r] = static_cast<int>(out[r].size());
   }
   CFD_MPI(MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm));
+  if (received) *received = rcount;
   for (int r = 0; r < size; ++r) {
     sdisp[r + 1] = sdisp[r] + scount[r];
     rdisp[r + 1] = rdisp[r] + rcount[r];
@@ -161,10 +164,9 @@ void HaloPlan::build(const Decomposition& dec, ParticleStore& p, Real width) {
   if (!send_rank_.empty()) send_start_.push_back(static_cast<int>(send_idx_.size()));
   // Who sends to us, and how many: from the counts of the exchange itself.
   const size_t rec = record_doubles(p) - 1;  // no memo count for ghosts
-  std::vector<int> scount(dec.size()), rcount(dec.size());
-  for (int r = 0; r < dec.size(); ++r) scount[r] = static_cast<int>(out[r].size() / rec);
-  CFD_MPI(MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm_));
-  const std::vector<double> in = exchange_doubles(comm_, out);
+  std::vector<int> rcount;
+  const std::vector<double> in = exchange_doubles(comm_, out, &rcount);
+  for (int& c : rcount) c /= static_cast<int>(rec);  // doubles -> ghosts
   recv_rank_.clear();
   recv_start_.assign(1, 0);
   for (int r = 0; r < dec.size(); ++r)
