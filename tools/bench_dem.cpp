@@ -71,7 +71,7 @@ int main(int argc, char** argv) {
       dem::Species sp;
       sp.diameters = {kD};
       sp.density = kRho;
-      const double vp = M_PI * kD * kD * kD / 6, height = n * vp / (kW * kDepth * 0.28);
+      const double vp = particles::sphere_volume(kD), height = n * vp / (kW * kDepth * 0.28);
       dem::insert_random(dec, dem.particles(), sp, {0, 0, 0}, {kW, kDepth, std::min(height, kH)}, n, 11, 0, "bench");
       dem.setup();
       const double dt = dem.collision_time() / 10;

@@ -16,8 +16,8 @@ dem::DemParams dem_params(const config::CaseConfig& cfg) {
   const auto& pc = cfg.particles;
   Real m_min = 1e300;
   for (const auto& g : pc.groups) {
-    m_min = std::min(m_min, g.density * M_PI * std::pow(g.diameter, 3) / 6);
-    for (const auto& c : g.sizes) m_min = std::min(m_min, g.density * M_PI * std::pow(c.diameter, 3) / 6);
+    m_min = std::min(m_min, particles::sphere_mass(g.density, g.diameter));
+    for (const auto& c : g.sizes) m_min = std::min(m_min, particles::sphere_mass(g.density, c.diameter));
   }
   Real k_n = pc.contact.k_n;
   if (k_n <= 0 && pc.groups.empty())
@@ -69,7 +69,7 @@ void insert_groups(const config::CaseConfig& cfg, const comm::Decomposition& dec
         for (int d = 0; d < 3; ++d) vol *= g.region.hi[d] - g.region.lo[d];
         Real mean_v = 0, wsum = 0;  // mean particle volume over the number distribution
         for (size_t c = 0; c < sp.diameters.size(); ++c) {
-          mean_v += sp.fractions[c] * M_PI * std::pow(sp.diameters[c], 3) / 6;
+          mean_v += sp.fractions[c] * particles::sphere_volume(sp.diameters[c]);
           wsum += sp.fractions[c];
         }
         n = std::llround(g.solids_fraction * vol / (mean_v / wsum));
@@ -117,6 +117,11 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
 }
 
 Simulation::~Simulation() = default;
+
+void Simulation::write_checkpoint() {
+  io::write_particle_checkpoint(comm_, cfg_.output.directory + "/checkpoint.h5", *dem_, t_, step_);
+  checkpoint_step_ = step_;
+}
 
 RunSummary Simulation::run(Real t_stop) {
   const Real t_end = t_stop > 0 ? std::min(t_stop, cfg_.time.end) : cfg_.time.end;
@@ -176,7 +181,7 @@ RunSummary Simulation::run(Real t_stop) {
     sum.max_mass_residual = std::max(sum.max_mass_residual, info.mass_residual);
     if (snap_ && t_ >= next_out - eps_t) {
       snap_->write(t_, step_);
-      if (dem_) io::write_particle_checkpoint(comm_, cfg_.output.directory + "/checkpoint.h5", *dem_, t_, step_);
+      if (dem_) write_checkpoint();
       next_out += out_dt;
     }
     const double now = wall_time();
@@ -199,7 +204,7 @@ RunSummary Simulation::run(Real t_stop) {
   }
   if (mon_) mon_->record(t_, step_, dt);
   if (snap_ && out_dt <= 0) snap_->write(t_, step_);
-  if (snap_ && dem_) io::write_particle_checkpoint(comm_, cfg_.output.directory + "/checkpoint.h5", *dem_, t_, step_);
+  if (snap_ && dem_ && checkpoint_step_ != step_) write_checkpoint();  // unless the last output just wrote it
   sum.t = t_;
   sum.wall_seconds = wall_time() - w0;
   if (opt_.progress) {

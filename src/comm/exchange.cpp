@@ -82,13 +82,13 @@ size_t migrate(const Decomposition& dec, ParticleStore& p, ContactMemos& memos) 
   p.clear_ghosts();
   const size_t n = p.n_owned();
   std::vector<std::vector<double>> out(dec.size());
-  std::vector<char> leave(n, 0);
+  std::vector<char> stay(n, 1);
   size_t sent = 0;
   for (size_t i = 0; i < n; ++i) {
     const int r = dec.owner_of(p.x[i]);
     if (r < 0) throw Error(format("particle %lld outside the domain reached migration", static_cast<long long>(p.id[i])));
     if (r == dec.rank()) continue;
-    leave[i] = 1;
+    stay[i] = 0;
     ++sent;
     auto& b = out[r];
     pack(p, i, b);
@@ -101,15 +101,8 @@ size_t migrate(const Decomposition& dec, ParticleStore& p, ContactMemos& memos) 
   const std::vector<double> in = exchange_doubles(dec.comm(), out);
   if (sent == 0 && in.empty()) return 0;  // nothing moved: keep everything in place
   // Keep the stayers in order, then append the arrivals.
-  ContactMemos kept;
-  size_t dst = 0;
-  for (size_t i = 0; i < n; ++i) {
-    if (leave[i]) continue;
-    if (dst != i) p.move(i, dst);
-    for (auto k = memos.start[i]; k < memos.start[i + 1]; ++k) kept.e.push_back(memos.e[k]);
-    kept.start.push_back(static_cast<std::uint32_t>(kept.e.size()));
-    ++dst;
-  }
+  particles::compact_owned(p, memos, stay);
+  const size_t dst = p.n_owned();
   const size_t rec = record_doubles(p);
   size_t pos = 0, count = 0;
   while (pos < in.size()) {  // count arrivals first
@@ -124,11 +117,10 @@ size_t migrate(const Decomposition& dec, ParticleStore& p, ContactMemos& memos) 
     pos += unpack(p, dst + a, &in[pos]);
     const size_t nm = static_cast<size_t>(in[pos++]);
     for (size_t k = 0; k < nm; ++k, pos += 4)
-      kept.e.push_back(ContactMemo{std::bit_cast<particles::Id>(in[pos]), {in[pos + 1], in[pos + 2], in[pos + 3]}});
-    kept.start.push_back(static_cast<std::uint32_t>(kept.e.size()));
+      memos.e.push_back(ContactMemo{std::bit_cast<particles::Id>(in[pos]), {in[pos + 1], in[pos + 2], in[pos + 3]}});
+    memos.start.push_back(static_cast<std::uint32_t>(memos.e.size()));
   }
   p.set_n_owned(dst + count);
-  memos = std::move(kept);
   return sent;
 }
 

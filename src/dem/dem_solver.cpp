@@ -46,11 +46,16 @@ void DemSolver::setup() {
   // Particles added after a file was read (or without one) start without contact history.
   if (memos_.start.empty() || memos_.start.size() > p_.n_owned() + 1) memos_.clear();
   memos_.start.resize(p_.n_owned() + 1, memos_.start.back());
+  redistribute();
+}
+
+size_t DemSolver::redistribute() {
   check_domain();
-  comm::migrate(dec_, p_, memos_);
+  const size_t sent = comm::migrate(dec_, p_, memos_);
   sort_spatially();
   halo_.build(dec_, p_, width_);
   build_lists();
+  return sent;
 }
 
 ContactMemos DemSolver::memos() const {
@@ -84,13 +89,12 @@ void DemSolver::check_domain() {
   const size_t n = p_.n_owned();
   Id bad = -1;
   Vec3 bad_x{}, bad_v{};
-  size_t dst = 0;
   std::vector<char> keep(n, 1);
   long long removed = 0;
   for (size_t i = 0; i < n; ++i) {
     for (int f = 0; f < 6; ++f) {
       const int d = f / 2;
-      const bool out = (f % 2 == 0) ? !(p_.x[i][d] >= wall_pos_[f]) : !(p_.x[i][d] <= wall_pos_[f]);
+      const bool out = !(wall_gap(i, f) >= 0);  // also true for NaN
       if (!out) continue;
       if (par_.walls[f].open && std::isfinite(p_.x[i][d])) {
         keep[i] = 0;
@@ -117,20 +121,7 @@ void DemSolver::check_domain() {
   }
   // Compact (memos follow their particles), only when something left.
   for (size_t i = 0; i < n; ++i) removed += keep[i] ? 0 : 1;
-  if (removed) {
-    ContactMemos kept;
-    for (size_t i = 0; i < n; ++i) {
-      if (!keep[i]) continue;
-      if (dst != i) p_.move(i, dst);
-      if (memos_.start.size() == n + 1)
-        for (auto k = memos_.start[i]; k < memos_.start[i + 1]; ++k) kept.e.push_back(memos_.e[k]);
-      kept.start.push_back(static_cast<std::uint32_t>(kept.e.size()));
-      ++dst;
-    }
-    p_.resize(dst);
-    p_.set_n_owned(dst);
-    memos_ = std::move(kept);
-  }
+  if (removed) particles::compact_owned(p_, memos_, keep);
   CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &removed, 1, MPI_LONG_LONG, MPI_SUM, dec_.comm()));
   removed_ += removed;
 }
@@ -141,12 +132,8 @@ void DemSolver::rebuild() {
   // Re-sort first and renumber the lists to match, so the contact history is collected in the new order
   // and never copied to be re-sorted (it is the largest transient of a rebuild).
   const size_t n = p_.n_owned();
-  order_keys(n);
-  std::vector<std::uint32_t> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  auto cmp = [&](std::uint32_t a, std::uint32_t b) { return before(a, b); };
-  if (!std::is_sorted(order.begin(), order.end(), cmp)) {
-    std::sort(order.begin(), order.end(), cmp);
+  const std::vector<std::uint32_t> order = spatial_order();
+  if (!order.empty()) {
     p_.permute_owned(order);
     std::vector<std::uint32_t> inv(n);
     for (std::uint32_t k = 0; k < n; ++k) inv[order[k]] = k;
@@ -163,13 +150,9 @@ void DemSolver::rebuild() {
   std::vector<std::uint8_t>().swap(wf_);
   std::vector<Vec3>().swap(ws_);
   p_.clear_ghosts();
-  check_domain();
-  long long sent = static_cast<long long>(comm::migrate(dec_, p_, memos_));
+  long long sent = static_cast<long long>(redistribute());
   CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &sent, 1, MPI_LONG_LONG, MPI_SUM, dec_.comm()));
   migrated_ += sent;
-  sort_spatially();
-  halo_.build(dec_, p_, width_);
-  build_lists();
   ++rebuilds_;
 #ifdef __GLIBC__
   // A rebuild frees tens of MB in the middle of the heap (the contact history, the old lists); hand those
@@ -196,13 +179,20 @@ void DemSolver::order_keys(size_t count) {
   }
 }
 
-void DemSolver::sort_spatially() {
+std::vector<std::uint32_t> DemSolver::spatial_order() {
   const size_t n = p_.n_owned();
   order_keys(n);
   std::vector<std::uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0);
-  if (std::is_sorted(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return before(a, b); })) return;
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return before(a, b); });
+  auto cmp = [&](std::uint32_t a, std::uint32_t b) { return before(a, b); };
+  if (std::is_sorted(order.begin(), order.end(), cmp)) return {};
+  std::sort(order.begin(), order.end(), cmp);
+  return order;
+}
+
+void DemSolver::sort_spatially() {
+  const std::vector<std::uint32_t> order = spatial_order();
+  if (order.empty()) return;
   p_.permute_owned(order);
   ContactMemos m;
   m.e.reserve(memos_.e.size());
@@ -295,9 +285,7 @@ void DemSolver::build_lists() {
   for (size_t i = 0; i < n; ++i)
     for (int f = 0; f < 6; ++f) {
       if (par_.walls[f].open) continue;
-      const int d = f / 2;
-      const Real gap = (f % 2 == 0) ? p_.x[i][d] - wall_pos_[f] : wall_pos_[f] - p_.x[i][d];
-      if (gap >= 0.5 * p_.d[i] + skin_) continue;
+      if (wall_gap(i, f) >= 0.5 * p_.d[i] + skin_) continue;
       wp_.push_back(static_cast<std::uint32_t>(i));
       wf_.push_back(static_cast<std::uint8_t>(f));
       ws_.push_back(spring_of(i, particles::wall_partner(f)));
@@ -342,7 +330,7 @@ void DemSolver::compute_forces(Real dt) {
     const std::uint32_t a = wp_[k];
     const int f = wf_[k], d = f / 2;
     const Real ra = 0.5 * p_.d[a];
-    const Real gap = (f % 2 == 0) ? p_.x[a][d] - wall_pos_[f] : wall_pos_[f] - p_.x[a][d];
+    const Real gap = wall_gap(a, f);
     if (gap >= ra) {
       ws_[k] = {0, 0, 0};
       continue;
@@ -409,8 +397,8 @@ DemStats DemSolver::stats() const {
   }
   for (size_t k = 0; k < wp_.size(); ++k) {
     const std::uint32_t a = wp_[k];
-    const int f = wf_[k], d = f / 2;
-    const Real gap = (f % 2 == 0) ? p_.x[a][d] - wall_pos_[f] : wall_pos_[f] - p_.x[a][d];
+    const int f = wf_[k];
+    const Real gap = wall_gap(a, f);
     ov = std::max(ov, (0.5 * p_.d[a] - gap) / p_.d[a]);
   }
   CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, loc, 5, MPI_DOUBLE, MPI_SUM, dec_.comm()));

@@ -79,24 +79,6 @@ std::array<std::vector<Real>, 3> Grid::rank_cuts() const {
   return cuts;
 }
 
-int Grid::owner_of(const Vec3& x) const {
-  Int3 c{};
-  int rank_xyz[3];
-  for (int d = 0; d < 3; ++d) {
-    Real s = (x[d] - origin_[d]) / h_[d];
-    if (s < 0 || s > n_[d]) return -1;
-    c[d] = std::min<Int>(static_cast<Int>(s), n_[d] - 1);
-    Int acc = 0;
-    rank_xyz[d] = 0;
-    for (size_t r = 0; r < ranges_[d].size(); ++r) {
-      if (c[d] < acc + ranges_[d][r]) { rank_xyz[d] = static_cast<int>(r); break; }
-      acc += ranges_[d][r];
-    }
-  }
-  // DMDA numbers ranks x fastest.
-  return rank_xyz[0] + procs_[0] * (rank_xyz[1] + procs_[1] * rank_xyz[2]);
-}
-
 Array3::Array3(DM da, Vec v, bool read_only) : da_(da), v_(v), ro_(read_only) {
   if (ro_)
     CFD_PETSC(DMDAVecGetArrayRead(da_, v_, &a_));

@@ -13,7 +13,7 @@ void ParticleStore::add_owned(Id pid, const Vec3& pos, const Vec3& vel, Real dia
   v.push_back(vel);
   w.push_back({0, 0, 0});
   d.push_back(diameter);
-  m.push_back(density * M_PI * diameter * diameter * diameter / 6);
+  m.push_back(sphere_mass(density, diameter));
   f.push_back({0, 0, 0});
   tq.push_back({0, 0, 0});
   if (thermal_) {
@@ -93,6 +93,22 @@ size_t ParticleStore::bytes() const {
                                            tq.capacity()) * sizeof(Vec3) +
              (d.capacity() + m.capacity() + T.capacity() + cp.capacity()) * sizeof(Real);
   return b;
+}
+
+void compact_owned(ParticleStore& p, ContactMemos& memos, const std::vector<char>& keep) {
+  const size_t n = p.n_owned();
+  ContactMemos kept;
+  size_t dst = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!keep[i]) continue;
+    if (dst != i) p.move(i, dst);
+    for (auto k = memos.start[i]; k < memos.start[i + 1]; ++k) kept.e.push_back(memos.e[k]);
+    kept.start.push_back(static_cast<std::uint32_t>(kept.e.size()));
+    ++dst;
+  }
+  p.resize(dst);
+  p.set_n_owned(dst);
+  memos = std::move(kept);
 }
 
 }  // namespace cfddem::particles

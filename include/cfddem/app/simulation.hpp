@@ -47,6 +47,8 @@ class Simulation {
   std::unique_ptr<diag::Monitors> mon_;
   Real t_ = 0;
   Int step_ = 0;
+  Int checkpoint_step_ = -1;  // step of the last particle checkpoint
+  void write_checkpoint();    // collective
 };
 
 }  // namespace cfddem::app

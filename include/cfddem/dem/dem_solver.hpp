@@ -76,6 +76,9 @@ class DemSolver {
 
  private:
   void rebuild();
+  size_t redistribute();  // drop leavers, migrate, sort, halo, lists; returns particles sent (collective)
+  // Permutation putting the owned particles in (bin, id) order; empty when they already are.
+  std::vector<std::uint32_t> spatial_order();
   void sort_spatially();         // owned particles in (bin, id) order, for cache locality
   void order_keys(size_t count); // key_ of the first count particles: their bin in the whole domain
   // The ordering of particles and contacts that makes sums independent of the rank count.
@@ -85,6 +88,11 @@ class DemSolver {
   void build_lists();
   void check_domain();  // collective: removes particles past open faces, stops on ones past walls
   void compute_forces(Real dt);
+  // Distance of particle i's centre from wall face f, positive inside the domain [m].
+  Real wall_gap(size_t i, int f) const {
+    const int d = f / 2;
+    return (f % 2 == 0) ? p_.x[i][d] - wall_pos_[f] : wall_pos_[f] - p_.x[i][d];
+  }
 
   const comm::Decomposition& dec_;
   DemParams par_;

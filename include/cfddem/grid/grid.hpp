@@ -47,8 +47,6 @@ class Grid {
     return !periodic_[d] && (side == 0 ? owned_.lo[d] == 0 : owned_.hi[d] == n_[d]);
   }
   long long global_cells() const { return static_cast<long long>(n_[0]) * n_[1] * n_[2]; }
-  // Rank that owns the cell containing x (for later particle ownership); -1 outside. Not collective.
-  int owner_of(const Vec3& x) const;
   // The planes between the ranks' boxes in each direction (procs + 1 coordinates each, from the domain's
   // lower to its upper face): what comm::Decomposition is built from.
   std::array<std::vector<Real>, 3> rank_cuts() const;

@@ -6,6 +6,7 @@
 // Contact history does not live here but in the DEM's contact lists (dem/), which move it with its
 // particles (comm/).
 #pragma once
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -14,6 +15,10 @@
 namespace cfddem::particles {
 
 using Id = std::int64_t;
+
+// Volume of a sphere of diameter d [m^3], and its mass at density rho [kg] (the store's masses are these).
+inline Real sphere_volume(Real d) { return M_PI * d * d * d / 6; }
+inline Real sphere_mass(Real rho, Real d) { return rho * M_PI * d * d * d / 6; }
 
 class ParticleStore {
  public:
@@ -80,5 +85,8 @@ struct ContactMemos {
 };
 // Partner code of wall face f (0..5): below every particle id.
 inline constexpr Id wall_partner(int face) { return -1 - face; }
+
+// Keeps the owned particles i with keep[i] != 0, in order, with their contact memos (no ghosts present).
+void compact_owned(ParticleStore& p, ContactMemos& memos, const std::vector<char>& keep);
 
 }  // namespace cfddem::particles
