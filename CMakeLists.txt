@@ -29,6 +29,12 @@ endif()
 
 # -fno-math-errno: sqrt becomes one instruction (nothing here reads errno)
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -fno-math-errno)
+# The hottest loops (DEM contacts) also get an x86-64-v3 (AVX2, FMA) clone, picked at run time
+# (include/cfddem/core/hot.hpp); OFF gives a baseline-only build.
+option(CFDDEM_CLONES "compile the hottest loops for x86-64-v3 too, chosen at run time" ON)
+if(CFDDEM_CLONES)
+  add_compile_definitions(CFDDEM_USE_CLONES)
+endif()
 
 # One library per module; dependencies point one way: core <- config <- grid <- bc <- gas <- io, diag <- app;
 # core <- particles <- comm <- dem <- app.

@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "cfddem/core/error.hpp"
+#include "cfddem/core/hot.hpp"
 #include "cfddem/core/log.hpp"
 
 namespace cfddem::dem {
@@ -294,6 +295,11 @@ void DemSolver::build_lists() {
   x_build_.assign(p_.x.begin(), p_.x.begin() + n);
 }
 
+// The contact loop is most of a DEM step. It is compiled twice, for baseline x86-64 and for x86-64-v3
+// (AVX2, FMA), and the loader picks the one the CPU runs (GCC function multiversioning), so one binary is
+// portable and fast. Results then differ in the last bits between the two kinds of CPU, never between
+// rank counts on one machine.
+CFDDEM_HOT_CLONES
 void DemSolver::compute_forces(Real dt) {
   const Vec3 g = par_.gravity;
   for (size_t i = 0; i < p_.size(); ++i) {  // ghosts too: their accumulators take the other side of pairs
@@ -349,6 +355,7 @@ void DemSolver::compute_forces(Real dt) {
   }
 }
 
+CFDDEM_HOT_CLONES
 void DemSolver::step(Real dt) {
   compute_forces(dt);
   const size_t n = p_.n_owned();
