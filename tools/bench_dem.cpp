@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   }
   const std::string mode = argv[1];
   PetscInitialize(&argc, &argv, nullptr, nullptr);
+  return_freed_memory();
   int code = 0;
   try {
     MPI_Comm comm = PETSC_COMM_WORLD;

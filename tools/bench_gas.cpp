@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   }
   const int nx = std::atoi(argv[1]), ny = std::atoi(argv[2]), nz = std::atoi(argv[3]), steps = std::atoi(argv[4]);
   PetscInitialize(&argc, &argv, nullptr, nullptr);
+  return_freed_memory();  // as cfddem does
   int code = 0;
   try {
     const double L = 0.5, h = L / std::max({nx, ny, nz});

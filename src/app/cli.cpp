@@ -105,6 +105,7 @@ int main(int argc, char** argv) {
     MPI_Finalize();
     return 1;
   }
+  return_freed_memory();
   int code = 0;
   try {
     Simulation sim(PETSC_COMM_WORLD, cfg);

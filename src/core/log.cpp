@@ -1,6 +1,9 @@
 #include "cfddem/core/log.hpp"
 
 #include <sys/resource.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include <cstdarg>
 #include <cstdio>
@@ -31,6 +34,14 @@ std::string format(const char* fmt, ...) {
 }
 
 double wall_time() { return MPI_Wtime(); }
+
+void return_freed_memory() {
+#ifdef __GLIBC__
+  mallopt(M_MMAP_MAX, 65536);
+  mallopt(M_MMAP_THRESHOLD, 1 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 20);
+#endif
+}
 
 double peak_rss_bytes() {
   rusage ru{};

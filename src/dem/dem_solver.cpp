@@ -59,15 +59,22 @@ size_t DemSolver::redistribute() {
   return sent;
 }
 
-ContactMemos DemSolver::memos() const {
+ContactMemos DemSolver::memos(bool once_when_staying) const {
   ContactMemos m;
   const size_t n = p_.n_owned();
+  std::vector<std::uint8_t> stays;
+  if (once_when_staying) {
+    stays.resize(n);
+    for (size_t i = 0; i < n; ++i) stays[i] = dec_.owner_of(p_.x[i]) == dec_.rank();
+  }
+  // Which sides of pair q keep its spring: a (owned, first) and b (owned, unless both stay).
+  auto keep_b = [&](const Pair& q) { return q.b < n && !(once_when_staying && q.a < n && stays[q.a] && stays[q.b]); };
   std::vector<std::uint32_t> count(n + 1, 0);
   auto touching = [](const Vec3& s) { return s[0] != 0 || s[1] != 0 || s[2] != 0; };
   for (const Pair& q : pairs_)
     if (touching(q.s)) {
       if (q.a < n) ++count[q.a];
-      if (q.b < n) ++count[q.b];
+      if (keep_b(q)) ++count[q.b];
     }
   for (size_t k = 0; k < wp_.size(); ++k)
     if (touching(ws_[k])) ++count[wp_[k]];
@@ -78,7 +85,7 @@ ContactMemos DemSolver::memos() const {
   for (const Pair& q : pairs_)
     if (touching(q.s)) {
       if (q.a < n) m.e[fill[q.a]++] = ContactMemo{p_.id[q.b], q.s};
-      if (q.b < n) m.e[fill[q.b]++] = ContactMemo{p_.id[q.a], q.s};
+      if (keep_b(q)) m.e[fill[q.b]++] = ContactMemo{p_.id[q.a], q.s};
     }
   for (size_t k = 0; k < wp_.size(); ++k)
     if (touching(ws_[k])) m.e[fill[wp_[k]]++] = ContactMemo{particles::wall_partner(wf_[k]), ws_[k]};
@@ -144,7 +151,7 @@ void DemSolver::rebuild() {
     }
     for (auto& i : wp_) i = inv[i];
   }
-  memos_ = memos();
+  memos_ = memos(true);
   // The lists are rebuilt below; freeing them now keeps the peak memory down.
   std::vector<Pair>().swap(pairs_);
   std::vector<std::uint32_t>().swap(wp_);
@@ -238,11 +245,25 @@ void DemSolver::build_lists() {
     for (size_t i = 0; i < all; ++i) order[fill[cell[i]]++] = static_cast<std::uint32_t>(i);
   }
   // The spring of a contact, from the history its owned particle i carries (a short list).
-  auto spring_of = [&](size_t i, Id partner) {
+  auto find = [&](size_t i, Id partner, Vec3& s) {
     if (i + 1 < memos_.start.size())
       for (auto k = memos_.start[i]; k < memos_.start[i + 1]; ++k)
-        if (memos_.e[k].partner == partner) return memos_.e[k].spring;
-    return Vec3{0, 0, 0};
+        if (memos_.e[k].partner == partner) {
+          s = memos_.e[k].spring;
+          return true;
+        }
+    return false;
+  };
+  auto spring_of = [&](size_t i, Id partner) {
+    Vec3 s{0, 0, 0};
+    find(i, partner, s);
+    return s;
+  };
+  // A pair of owned particles: its history may be kept by either (memos(true) keeps it once).
+  auto pair_spring = [&](size_t i, size_t o) {
+    Vec3 s{0, 0, 0};
+    if (!find(i, p_.id[o], s) && o < n) find(o, p_.id[i], s);
+    return s;
   };
   // Two passes over the cell lists: count, then fill a list of exactly that size (a growing vector
   // would hold up to three times the memory while it doubles).
@@ -273,7 +294,7 @@ void DemSolver::build_lists() {
     const bool i_first = before(i, o);
     const std::uint32_t a = i_first ? i : o, b = i_first ? o : i;
     const Real ma = p_.m[a], mb = p_.m[b];
-    pairs_.push_back(Pair{a, b, std::sqrt(ma * mb / (ma + mb)), spring_of(i, p_.id[o])});
+    pairs_.push_back(Pair{a, b, std::sqrt(ma * mb / (ma + mb)), pair_spring(i, o)});
   });
   // Deterministic order: by (first particle, second particle) in (bin, id) order, the same on any
   // number of ranks; owned particles are already in that order, so the loop walks memory forwards.

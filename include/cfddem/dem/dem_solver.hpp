@@ -66,8 +66,9 @@ class DemSolver {
   // Collective.
   DemStats stats() const;
 
-  // Contact history of owned particles (as migration carries it), for checkpoints and tests.
-  particles::ContactMemos memos() const;
+  // Contact history of owned particles (as migration carries it), for checkpoints and tests: a contact
+  // between two owned particles is in both particles' lists.
+  particles::ContactMemos memos() const { return memos(false); }
   // Restores contact history (from a checkpoint) before setup(): memos of the owned particles in order.
   void set_memos(particles::ContactMemos m) { memos_ = std::move(m); }
   long long rebuilds() const { return rebuilds_; }
@@ -75,6 +76,9 @@ class DemSolver {
   size_t bytes() const;  // memory held by the particle arrays and lists on this rank
 
  private:
+  // once_when_staying: a contact of two owned particles that both stay on this rank is kept by its first
+  // particle only (a rebuild's history, half the memory; build_lists looks on both sides).
+  particles::ContactMemos memos(bool once_when_staying) const;
   void rebuild();
   size_t redistribute();  // drop leavers, migrate, sort, halo, lists; returns particles sent (collective)
   // Permutation putting the owned particles in (bin, id) order; empty when they already are.
