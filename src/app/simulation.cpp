@@ -20,6 +20,7 @@ dem::DemParams dem_params(const config::CaseConfig& cfg) {
     for (const auto& c : g.sizes) m_min = std::min(m_min, particles::sphere_mass(g.density, c.diameter));
   }
   Real k_n = pc.contact.k_n;
+  if (pc.frozen && k_n <= 0 && pc.contact.collision_time <= 0) k_n = 1;  // a fixed bed has no contacts
   if (k_n <= 0 && pc.groups.empty())
     throw InputError(cfg.file + ": particles.contact.collision_time needs particle groups to take the mass from; "
                      "give particles.contact.k_n when all particles come from particles.file");
@@ -37,6 +38,7 @@ dem::DemParams dem_params(const config::CaseConfig& cfg) {
   }
   p.gravity = cfg.gravity;
   p.skin = pc.skin;
+  p.frozen = pc.frozen;
   return p;
 }
 
@@ -101,6 +103,8 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
     }
     insert_groups(cfg_, *dec_, *dem_, next);
     dem_->setup();
+  }
+  if (dem_ && !cfg_.particles.frozen) {
     const Real tc = dem_->collision_time();
     dem_dt_ = cfg_.particles.dt > 0 ? cfg_.particles.dt : cfg_.particles.dt_fraction * tc;
     if (dem_dt_ > tc / 3)
@@ -135,7 +139,9 @@ RunSummary Simulation::run(Real t_stop) {
                        CFDDEM_VERSION, cfg_.title.empty() ? cfg_.file.c_str() : cfg_.title.c_str(),
                        static_cast<int>(n[0]), static_cast<int>(n[1]), static_cast<int>(n[2]),
                        grid_->global_cells(), size, size > 1 ? "s" : "", static_cast<int>(gas_->pressure_levels())));
-    if (dem_) {
+    if (dem_ && cfg_.particles.frozen) {
+      log0(comm_, format("  particles: %lld, frozen in place (fixed bed)\n", dem_->stats().count));
+    } else if (dem_) {
       const auto st = dem_->stats();
       log0(comm_, format("  particles: %lld, collision time %.3e s, DEM dt %.3e s, skin %.3e m\n", st.count,
                          dem_->collision_time(), dem_dt_, dem_->skin()));
@@ -168,7 +174,7 @@ RunSummary Simulation::run(Real t_stop) {
       last_limit = lim.limit;
     }
     gas::StepInfo info = gas_->step(t_, dt);
-    if (dem_) {
+    if (dem_ && !cfg_.particles.frozen) {
       // DEM sub-steps: as many equal steps as its own limit needs to cover the flow step.
       const long long nsub = std::max(1LL, static_cast<long long>(std::ceil(dt / dem_dt_ * (1 - 1e-12))));
       for (long long k = 0; k < nsub; ++k) dem_->step(dt / nsub);

@@ -199,11 +199,12 @@ void declare(Section& s, CaseConfig& cfg) {
     w.real("beta_0", cfg.particles.walls[f].beta_0).def(-1).le(1).help("tangential restitution; < 0: as particle-particle");
     w.real("mu_f", cfg.particles.walls[f].mu_f).def(-1).help("friction coefficient; < 0: as particle-particle");
   }
+  par.flag("frozen", cfg.particles.frozen).def(false).help("fixed bed: the particles stay in place (no contact search, no integration, no dt limit from contacts)");
   par.real("skin", cfg.particles.skin).def(0).ge(0).unit("m").help("Verlet skin of the neighbour lists; 0: a tenth of the largest diameter");
   par.real("dt", cfg.particles.dt).def(0).ge(0).unit("s").help("DEM time step; 0: dt_fraction times the collision time");
   par.real("dt_fraction", cfg.particles.dt_fraction).def(0.05).gt(0).help("DEM time step over collision time (a warning above 0.1, an error above 1/3)");
   par.check([&cfg](const Checker& c) {
-    if (!cfg.particles.any()) return;
+    if (!cfg.particles.any() || (cfg.particles.frozen && cfg.particles.contact.k_n <= 0 && cfg.particles.contact.collision_time <= 0)) return;
     c.require((cfg.particles.contact.k_n > 0) != (cfg.particles.contact.collision_time > 0), "contact",
               "particles.contact needs exactly one of k_n and collision_time");
   });

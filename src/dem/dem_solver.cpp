@@ -54,6 +54,7 @@ size_t DemSolver::redistribute() {
   check_domain();
   const size_t sent = comm::migrate(dec_, p_, memos_);
   sort_spatially();
+  if (par_.frozen) return sent;  // a fixed bed pays nothing for contacts: no halo, no lists
   halo_.build(dec_, p_, width_);
   build_lists();
   return sent;
@@ -378,6 +379,7 @@ void DemSolver::compute_forces(Real dt) {
 
 CFDDEM_HOT_CLONES
 void DemSolver::step(Real dt) {
+  if (par_.frozen) return;
   compute_forces(dt);
   const size_t n = p_.n_owned();
   double disp2 = 0;

@@ -158,6 +158,39 @@ TEST(Dem, FreeFallMatchesClosedForm) {
   EXPECT_LT(std::abs(a.x[2] - z_ex), 1e-3 * std::abs(z_ex - z0));
 }
 
+// A fixed bed (particles.frozen) pays nothing for contacts: an overlapping lattice under gravity keeps
+// every particle in place and builds no contact list, while the same lattice unfrozen has contacts.
+TEST(Dem, FrozenBedStaysInPlaceWithoutContactSearch) {
+  for (bool frozen : {false, true}) {
+    auto par = test::glass_params(0.97, 0.33, 0.1, {0, 0, -9.81});
+    par.frozen = frozen;
+    auto W = test::make_dem(PETSC_COMM_WORLD, {0.02, 0.02, 0.04}, {4, 4, 8}, par);
+    auto& dem = *W.dem;
+    dem::Species sp;
+    sp.diameters = {kD};
+    sp.density = kRho;
+    // spacing 0.95 d: neighbours overlap by 5 % of d
+    const long long n = dem::insert_lattice(*W.dec, dem.particles(), sp, {0.001, 0.001, 0.001}, {0.019, 0.019, 0.039},
+                                            0.95 * kD, 0);
+    dem.setup();
+    const long long contacts = dem.stats().contacts;
+    const auto before = test::gather_all(dem, PETSC_COMM_WORLD);
+    for (int s = 0; s < 200; ++s) dem.step(1e-5);
+    const auto after = test::gather_all(dem, PETSC_COMM_WORLD);
+    EXPECT_EQ(dem.stats().count, n);
+    if (frozen) {
+      EXPECT_EQ(contacts, 0);
+      EXPECT_EQ(dem.rebuilds(), 0);
+      double moved = 0;
+      for (const auto& [id, a] : before)
+        for (int c = 0; c < 3; ++c) moved = std::max(moved, std::abs(after.at(id).x[c] - a.x[c]));
+      EXPECT_EQ(moved, 0.0);
+    } else {
+      EXPECT_GT(contacts, 2 * n);  // 3 per particle in a cubic lattice, fewer at its faces
+    }
+  }
+}
+
 TEST(Dem, RestingParticleAndColumnReachStaticOverlaps) {
   auto par = test::glass_params(0.3, 0.33, 0.5, {0, 0, -9.81});
   const int N = 5;

@@ -179,6 +179,7 @@ struct ParticlesConfig {
   bool any() const { return !groups.empty() || !file.empty(); }
   ContactConfig contact;
   std::array<WallContact, 6> walls;
+  bool frozen = false;      // fixed bed: particles stay where they are, no contacts, no integration
   Real skin = 0;            // Verlet skin [m]; 0: a tenth of the largest diameter
   Real dt = 0;              // DEM step [s]; 0: dt_fraction t_c
   Real dt_fraction = 0.05;  // DEM step as a fraction of the collision time [-]

@@ -30,6 +30,7 @@ struct DemParams {
   Vec3 gravity{0, 0, -9.81};       // [m/s^2]
   Real skin = 0;                   // Verlet skin [m]; 0: a tenth of the largest diameter
   bool thermal = false;            // carry temperatures and heat capacities
+  bool frozen = false;             // fixed bed: no contact search, no integration (step does nothing)
 };
 
 struct DemStats {  // global (reduced over ranks)
