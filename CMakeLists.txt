@@ -37,7 +37,7 @@ if(CFDDEM_CLONES)
 endif()
 
 # One library per module; dependencies point one way: core <- config <- grid <- bc <- gas <- io, diag <- app;
-# core <- particles <- comm <- dem <- app.
+# core <- particles <- comm <- dem <- app; gas, dem <- coupling <- app.
 function(cfddem_module name)
   cmake_parse_arguments(M "" "" "SOURCES;DEPS" ${ARGN})
   add_library(cfddem_${name} ${M_SOURCES})
@@ -56,9 +56,10 @@ cfddem_module(gas    SOURCES src/gas/gas_solver.cpp src/gas/pressure.cpp src/gas
 cfddem_module(particles SOURCES src/particles/store.cpp DEPS cfddem_core)
 cfddem_module(comm   SOURCES src/comm/decomposition.cpp src/comm/exchange.cpp DEPS cfddem_particles)
 cfddem_module(dem    SOURCES src/dem/dem_solver.cpp src/dem/insertion.cpp DEPS cfddem_comm)
+cfddem_module(coupling SOURCES src/coupling/coupler.cpp DEPS cfddem_gas cfddem_dem)
 cfddem_module(io     SOURCES src/io/snapshot.cpp src/io/particle_file.cpp DEPS cfddem_gas cfddem_dem HDF5::HDF5)
 cfddem_module(diag   SOURCES src/diag/monitors.cpp DEPS cfddem_gas)
-cfddem_module(app    SOURCES src/app/simulation.cpp src/app/cli.cpp DEPS cfddem_io cfddem_diag cfddem_dem)
+cfddem_module(app    SOURCES src/app/simulation.cpp src/app/cli.cpp DEPS cfddem_io cfddem_diag cfddem_coupling)
 
 add_executable(cfddem src/main.cpp)
 target_link_libraries(cfddem PRIVATE cfddem_app)

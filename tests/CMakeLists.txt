@@ -51,3 +51,11 @@ add_test(NAME cli_dem_dt_too_large
          COMMAND sh -c "${MPIEXEC_EXECUTABLE} -np 2 --oversubscribe $<TARGET_FILE:cfddem> ${CMAKE_CURRENT_SOURCE_DIR}/data/dem_dt_too_large.yaml 2>&1; test $? -ne 0")
 set_tests_properties(cli_dem_dt_too_large PROPERTIES PASS_REGULAR_EXPRESSION "particles.dt = 5.000e-05 s is more than a third of the collision time"
                      ENVIRONMENT "${_mpi_env}" WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# The paper's packed-bed heating test (section 3): cross-section averaged water temperatures against the
+# two-equation analytical solution, max |dT*| below 0.02 once the inlet front (a jump the grid cannot
+# carry) has decayed (t >= 2 s).
+add_test(NAME packed_bed_heating_np2
+         COMMAND sh -c "rm -rf out/packed_bed_heating && ${MPIEXEC_EXECUTABLE} -np 2 --oversubscribe $<TARGET_FILE:cfddem> ${PROJECT_SOURCE_DIR}/cases/packed_bed_heating/case.yaml && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/packed_bed.py out/packed_bed_heating --from 2 --max 0.02"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(packed_bed_heating_np2 PROPERTIES ENVIRONMENT "${_mpi_env}")

@@ -39,6 +39,8 @@ dem::DemParams dem_params(const config::CaseConfig& cfg) {
   p.gravity = cfg.gravity;
   p.skin = pc.skin;
   p.frozen = pc.frozen;
+  p.thermal = cfg.gas.energy;  // particles carry temperatures when the gas has an energy equation
+  p.coupled = !pc.frozen && (cfg.coupling.drag != config::Drag::None || cfg.coupling.pressure_force);
   return p;
 }
 
@@ -103,6 +105,9 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
     }
     insert_groups(cfg_, *dec_, *dem_, next);
     dem_->setup();
+    coupler_ = std::make_unique<coupling::Coupler>(*gas_, *dem_, cfg_);
+    coupler_->deposit_volume();
+    gas_->initialize(true);  // the initial gas state with the particles' gas fraction
   }
   if (dem_ && !cfg_.particles.frozen) {
     const Real tc = dem_->collision_time();
@@ -173,7 +178,9 @@ RunSummary Simulation::run(Real t_stop) {
       log0(comm_, format("  dt = %.4e s (%s limit) from step %d\n", lim.dt, lim.limit, static_cast<int>(step_)));
       last_limit = lim.limit;
     }
+    if (coupler_) coupler_->deposit(dt);
     gas::StepInfo info = gas_->step(t_, dt);
+    if (coupler_) coupler_->exchange(dt);
     if (dem_ && !cfg_.particles.frozen) {
       // DEM sub-steps: as many equal steps as its own limit needs to cover the flow step.
       const long long nsub = std::max(1LL, static_cast<long long>(std::ceil(dt / dem_dt_ * (1 - 1e-12))));

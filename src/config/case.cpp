@@ -209,6 +209,17 @@ void declare(Section& s, CaseConfig& cfg) {
               "particles.contact needs exactly one of k_n and collision_time");
   });
 
+  Section& cp = s.section("coupling", "gas-particle coupling: the paper's eqs. 2, 4 and 6 (used when there are particles)");
+  cp.choice("drag", cfg.coupling.drag, {{"gidaspow", Drag::Gidaspow}, {"beetstra", Drag::Beetstra}, {"wen_yu", Drag::WenYu}, {"none", Drag::None}})
+      .def(Drag::Gidaspow)
+      .help("drag law: gidaspow (Ergun below eps 0.8, Wen-Yu above), beetstra (Beetstra, van der Hoef, Kuipers 2007), wen_yu, none");
+  cp.flag("pressure_force", cfg.coupling.pressure_force).def(true).help("the pressure-gradient force -V grad p on each particle (eq. 6)");
+  cp.choice("heat", cfg.coupling.heat, {{"gunn", HeatTransfer::Gunn}, {"none", HeatTransfer::None}})
+      .def(HeatTransfer::Gunn)
+      .help("gas-particle heat transfer (eqs. 4 and 5) when gas.energy is on: gunn, or none");
+  cp.real("kernel_width", cfg.coupling.kernel_width).def(1).gt(0).le(1)
+      .help("half-width of the hat kernel that maps particles to the grid, as a fraction of the cell size (1: cloud-in-cell)");
+
   s.string_map("petsc", cfg.petsc, "PETSc options (without the leading '-'), e.g. ksp_monitor: \"\"; the command line wins");
 
   s.check([&cfg](const Checker& c) {

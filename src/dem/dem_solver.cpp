@@ -18,7 +18,7 @@ using particles::ContactMemos;
 using particles::Id;
 
 
-DemSolver::DemSolver(const comm::Decomposition& dec, const DemParams& p) : dec_(dec), par_(p), p_(p.thermal) {
+DemSolver::DemSolver(const comm::Decomposition& dec, const DemParams& p) : dec_(dec), par_(p), p_(p.thermal, p.coupled) {
   const Vec3 lo = dec.domain_lo(), hi = dec.domain_hi();
   for (int d = 0; d < 3; ++d) {
     wall_pos_[2 * d] = lo[d];
@@ -328,6 +328,9 @@ void DemSolver::compute_forces(Real dt) {
     p_.f[i] = {p_.m[i] * g[0], p_.m[i] * g[1], p_.m[i] * g[2]};
     p_.tq[i] = {0, 0, 0};
   }
+  if (p_.coupled())
+    for (size_t i = 0; i < p_.n_owned(); ++i)
+      for (int c = 0; c < 3; ++c) p_.f[i][c] += p_.fe[i][c];
   const ContactLaw& L = par_.law;
   for (Pair& q : pairs_) {
     const std::uint32_t a = q.a, b = q.b;

@@ -12,13 +12,10 @@ namespace cfddem::gas {
 
 using config::FaceKind;
 using grid::Array3;
+using grid::for_box;
+using grid::shift;
 
 namespace {
-
-inline Int3 shift(Int3 a, int d, Int s) {
-  a[d] += s;
-  return a;
-}
 
 // van Leer TVD face value from the upwind-upwind, upwind and downwind values.
 inline Real tvd(Real uu, Real u, Real d) {
@@ -38,13 +35,6 @@ inline Real face_value(bool tvd_on, Real m2, Real m1, Real p1, Real p2, Real flu
 inline bool inside(const grid::IndexBox& b, const Int3& c) {
   return c[0] >= b.lo[0] && c[0] < b.hi[0] && c[1] >= b.lo[1] && c[1] < b.hi[1] && c[2] >= b.lo[2] &&
          c[2] < b.hi[2];
-}
-
-template <class Fn>
-inline void for_box(const grid::IndexBox& b, Fn&& fn) {
-  for (Int k = b.lo[2]; k < b.hi[2]; ++k)
-    for (Int j = b.lo[1]; j < b.hi[1]; ++j)
-      for (Int i = b.lo[0]; i < b.hi[0]; ++i) fn(Int3{i, j, k});
 }
 
 }  // namespace
@@ -75,20 +65,30 @@ GasSolver::GasSolver(const grid::Grid& g, const config::CaseConfig& cfg)
 
 GasSolver::~GasSolver() {
   VecDestroy(&dp_local_);
-  for (grid::Field* f : {&p_, &rho_, &T_, &eps_, &m_old_, &mu_, &kc_, &K_, &H_, &Q_, &K_porous_}) f->destroy();
+  for (grid::Field* f : {&p_, &rho_, &T_, &eps_, &m_old_, &mu_, &kc_, &H_, &Q_, &K_porous_}) f->destroy();
   for (int c = 0; c < 3; ++c) {
     u_[c].destroy();
     unew_[c].destroy();
     F_[c].destroy();
     f_[c].destroy();
+    K_[c].destroy();
   }
 }
 
 void GasSolver::enable_momentum_sources() {
-  if (K_.allocated()) return;
-  K_.create(g_.da(), "K");
+  if (K_[0].allocated()) return;
   static const char* n[3] = {"f_x", "f_y", "f_z"};
-  for (int c = 0; c < 3; ++c) f_[c].create(g_.da(), n[c]);
+  static const char* k[3] = {"K_x", "K_y", "K_z"};
+  for (int c = 0; c < 3; ++c) {
+    K_[c].create(g_.fda(), k[c]);
+    f_[c].create(g_.fda(), n[c]);
+  }
+}
+
+void GasSolver::refresh_eps() {
+  eps_.local_to_global(g_.da());
+  eps_.update_ghosts(g_.da());
+  fill_scalar_ghosts(eps_, false);
 }
 
 void GasSolver::enable_energy_sources() {
@@ -107,7 +107,7 @@ double GasSolver::field_bytes() const {
   CFD_PETSC(VecGetLocalSize(v, &nfl));
   CFD_PETSC(DMRestoreLocalVector(g_.fda(), &v));
   double cells = 0;
-  for (const grid::Field* f : {&p_, &rho_, &T_, &eps_, &m_old_, &mu_, &kc_, &K_, &H_, &Q_, &K_porous_, &f_[0], &f_[1], &f_[2]})
+  for (const grid::Field* f : {&p_, &rho_, &T_, &eps_, &m_old_, &mu_, &kc_, &H_, &Q_, &K_porous_, &K_[0], &K_[1], &K_[2], &f_[0], &f_[1], &f_[2]})
     if (f->allocated()) cells += 1;
   const double owned = static_cast<double>(g_.owned().count());
   return 8.0 * (cells * (nl + owned) + 9.0 * (nfl + owned));
@@ -206,7 +206,7 @@ void GasSolver::refresh_scalars() {
 // Initial state
 // ---------------------------------------------------------------------------------------------------
 
-void GasSolver::initialize() {
+void GasSolver::initialize(bool keep_eps) {
   const config::InitialConfig& ini = cfg_.initial;
   {
     Array3 p(g_.da(), p_.l), eps(g_.da(), eps_.l);
@@ -216,7 +216,7 @@ void GasSolver::initialize() {
       Real e = 1;
       for (const config::PorousZone& z : cfg_.porous)
         if (z.box.contains(x)) e = z.eps;
-      eps.at(c) = e;
+      if (!keep_eps) eps.at(c) = e;
     });
   }
   if (energy_) {
@@ -427,12 +427,8 @@ void GasSolver::momentum_predictor(Real dt) {
   const Int3& n = g_.cells();
   const Vec3& h = g_.h();
   Array3 rho(g_.da(), rho_.l, true), eps(g_.da(), eps_.l, true), p(g_.da(), p_.l, true);
-  std::unique_ptr<Array3> mu, K, Kp, fs[3];
+  std::unique_ptr<Array3> mu, Kp;
   if (mu_.allocated()) mu = std::make_unique<Array3>(g_.da(), mu_.l, true);
-  if (K_.allocated()) {
-    K = std::make_unique<Array3>(g_.da(), K_.l, true);
-    for (int c = 0; c < 3; ++c) fs[c] = std::make_unique<Array3>(g_.da(), f_[c].l, true);
-  }
   if (K_porous_.allocated()) Kp = std::make_unique<Array3>(g_.da(), K_porous_.l, true);
   std::unique_ptr<Array3> U[3], Fl[3];
   for (int c = 0; c < 3; ++c) {
@@ -450,6 +446,11 @@ void GasSolver::momentum_predictor(Real dt) {
   for (int c = 0; c < 3; ++c) {
     Array3 un(g_.fda(), unew_[c].l);
     const Array3& uc = *U[c];
+    std::unique_ptr<Array3> K, fs;  // particle coupling at the c-faces
+    if (K_[c].allocated()) {
+      K = std::make_unique<Array3>(g_.fda(), K_[c].l, true);
+      fs = std::make_unique<Array3>(g_.fda(), f_[c].l, true);
+    }
     grid::IndexBox r = g_.face_owned(c);
     for_box(r, [&](const Int3& x) {
       if (!g_.periodic(c) && (x[c] == 0 || x[c] == n[c])) return;  // boundary faces: set by the conditions
@@ -488,8 +489,8 @@ void GasSolver::momentum_predictor(Real dt) {
       }
       Real Kf = 0, Sf = 0;
       if (K) {
-        Kf += 0.5 * (K->at(m) + K->at(x));
-        Sf = 0.5 * (fs[c]->at(m) + fs[c]->at(x));
+        Kf += K->at(x);
+        Sf = fs->at(x);
       }
       if (Kp) Kf += 0.5 * (Kp->at(m) + Kp->at(x));
       const Real gradp = (p.at(x) - p.at(m)) / h[c];
@@ -519,7 +520,7 @@ void GasSolver::momentum_predictor(Real dt) {
           // viscous stress vanish for a zero normal gradient), so the correction keeps p = p_out there
           const Real e = eps.at(cell), mf = e * rho.at(cell);
           const Real grad = side == 1 ? (s.p - p.at(cell)) / (0.5 * h[c]) : (p.at(cell) - s.p) / (0.5 * h[c]);
-          Real Kf = K ? K->at(cell) : 0;
+          Real Kf = K ? K->at(x) : 0;
           if (Kp) Kf += Kp->at(cell);
           un.at(x) = (mf * uc.at(x) + dt * (-e * grad + mf * cfg_.gravity[c])) / (mf + dt * Kf);
         }
@@ -560,11 +561,13 @@ void GasSolver::assemble_pressure(Real dt) {
   const Vec3& h = g_.h();
   const Real V = g_.cell_volume();
   Array3 rho(g_.da(), rho_.l, true), eps(g_.da(), eps_.l, true);
-  std::unique_ptr<Array3> T, K, Kp;
+  std::unique_ptr<Array3> T, K[3], Kp;
   if (energy_) T = std::make_unique<Array3>(g_.da(), T_.l, true);
-  if (K_.allocated()) K = std::make_unique<Array3>(g_.da(), K_.l, true);
+  for (int d = 0; d < 3; ++d)
+    if (K_[d].allocated()) K[d] = std::make_unique<Array3>(g_.fda(), K_[d].l, true);
   if (K_porous_.allocated()) Kp = std::make_unique<Array3>(g_.da(), K_porous_.l, true);
-  auto Kc = [&](const Int3& x) { return (K ? K->at(x) : 0.0) + (Kp ? Kp->at(x) : 0.0); };
+  auto Kc = [&](const Int3& x) { return Kp ? Kp->at(x) : 0.0; };
+  auto Kface = [&](int d, const Int3& face) { return K[d] ? K[d]->at(face) : 0.0; };
   for_box(g_.owned(), [&](const Int3& P) {
     MatStencil row{}, cols[7]{};
     PetscScalar vals[7];
@@ -579,14 +582,14 @@ void GasSolver::assemble_pressure(Real dt) {
         if (!boundary) {
           const Int3 N = shift(P, d, side == 0 ? -1 : 1);
           const Real ef = 0.5 * (eps.at(P) + eps.at(N)), rf = 0.5 * (rho.at(P) + rho.at(N));
-          const Real Kf = 0.5 * (Kc(P) + Kc(N));
+          const Real Kf = 0.5 * (Kc(P) + Kc(N)) + Kface(d, side == 0 ? P : N);
           const Real coef = w * ef * rf * dt * ef / (ef * rf + dt * Kf);
           diag += coef;
           cols[nc].i = N[0]; cols[nc].j = N[1]; cols[nc].k = N[2];
           vals[nc++] = -coef;
         } else if (bc_.at(2 * d + side, P).kind == FaceKind::Outlet) {
           const Real e = eps.at(P), r = rho.at(P);
-          diag += 2 * w * e * r * dt * e / (e * r + dt * Kc(P));
+          diag += 2 * w * e * r * dt * e / (e * r + dt * (Kc(P) + Kface(d, side == 0 ? P : shift(P, d, 1))));
         }
       }
     }
@@ -604,18 +607,20 @@ void GasSolver::correct(Real dt) {
   {
     Array3 dp(g_.pda(), dp_local_, true);
     Array3 rho(g_.da(), rho_.l, true), eps(g_.da(), eps_.l, true), p(g_.da(), p_.l);
-    std::unique_ptr<Array3> K, Kp;
-    if (K_.allocated()) K = std::make_unique<Array3>(g_.da(), K_.l, true);
+    std::unique_ptr<Array3> Kp;
     if (K_porous_.allocated()) Kp = std::make_unique<Array3>(g_.da(), K_porous_.l, true);
-    auto Kc = [&](const Int3& x) { return (K ? K->at(x) : 0.0) + (Kp ? Kp->at(x) : 0.0); };
+    auto Kc = [&](const Int3& x) { return Kp ? Kp->at(x) : 0.0; };
     for (int c = 0; c < 3; ++c) {
       Array3 u(g_.fda(), u_[c].l);
+      std::unique_ptr<Array3> K;
+      if (K_[c].allocated()) K = std::make_unique<Array3>(g_.fda(), K_[c].l, true);
+      auto Kface = [&](const Int3& face) { return K ? K->at(face) : 0.0; };
       for_box(g_.face_owned(c), [&](const Int3& x) {
         const bool low_b = !g_.periodic(c) && x[c] == 0, high_b = !g_.periodic(c) && x[c] == n[c];
         if (!low_b && !high_b) {
           const Int3 m = shift(x, c, -1);
           const Real ef = 0.5 * (eps.at(m) + eps.at(x)), rf = 0.5 * (rho.at(m) + rho.at(x));
-          const Real Kf = 0.5 * (Kc(m) + Kc(x));
+          const Real Kf = 0.5 * (Kc(m) + Kc(x)) + Kface(x);
           const Real D = dt * ef / (ef * rf + dt * Kf);
           u.at(x) -= D * (dp.at(x) - dp.at(m)) / h[c];
           return;
@@ -623,7 +628,7 @@ void GasSolver::correct(Real dt) {
         const Int3 cell = high_b ? shift(x, c, -1) : x;
         if (bc_.at(2 * c + (high_b ? 1 : 0), cell).kind != FaceKind::Outlet) return;
         const Real e = eps.at(cell), r = rho.at(cell);
-        const Real D = dt * e / (e * r + dt * Kc(cell));
+        const Real D = dt * e / (e * r + dt * (Kc(cell) + Kface(x)));
         const Real grad = high_b ? (0 - dp.at(cell)) / (0.5 * h[c]) : (dp.at(cell) - 0) / (0.5 * h[c]);
         u.at(x) -= D * grad;
       });
@@ -693,12 +698,12 @@ void GasSolver::update_porous_drag() {
 
 StepInfo GasSolver::step(Real t, Real dt) {
   bc_.update(t + dt);
-  if (K_.allocated()) {
-    for (grid::Field* f : {&K_, &f_[0], &f_[1], &f_[2]}) {
-      f->local_to_global(g_.da());
-      f->update_ghosts(g_.da());
-      fill_scalar_ghosts(*f, false);
-    }
+  if (momentum_sources()) {
+    for (int c = 0; c < 3; ++c)
+      for (grid::Field* f : {&K_[c], &f_[c]}) {
+        f->local_to_global(g_.fda());
+        f->update_ghosts(g_.fda());
+      }
   }
   update_porous_drag();
   if (energy_) {

@@ -20,6 +20,7 @@ void ParticleStore::add_owned(Id pid, const Vec3& pos, const Vec3& vel, Real dia
     T.push_back(temp);
     cp.push_back(heat_capacity);
   }
+  if (coupled_) fe.push_back({0, 0, 0});
   n_owned_ = id.size();
 }
 
@@ -36,6 +37,7 @@ void ParticleStore::reserve(size_t n) {
     T.reserve(n);
     cp.reserve(n);
   }
+  if (coupled_) fe.reserve(n);
 }
 
 void ParticleStore::resize(size_t n) {
@@ -51,6 +53,7 @@ void ParticleStore::resize(size_t n) {
     T.resize(n);
     cp.resize(n);
   }
+  if (coupled_) fe.resize(n);
   if (n_owned_ > n) n_owned_ = n;
 }
 
@@ -67,6 +70,7 @@ void ParticleStore::move(size_t src, size_t dst) {
     T[dst] = T[src];
     cp[dst] = cp[src];
   }
+  if (coupled_) fe[dst] = fe[src];
 }
 
 void ParticleStore::permute_owned(const std::vector<std::uint32_t>& order) {
@@ -86,11 +90,12 @@ void ParticleStore::permute_owned(const std::vector<std::uint32_t>& order) {
   apply(tq);
   apply(T);
   apply(cp);
+  apply(fe);
 }
 
 size_t ParticleStore::bytes() const {
   size_t b = id.capacity() * sizeof(Id) + (x.capacity() + v.capacity() + w.capacity() + f.capacity() +
-                                           tq.capacity()) * sizeof(Vec3) +
+                                           tq.capacity() + fe.capacity()) * sizeof(Vec3) +
              (d.capacity() + m.capacity() + T.capacity() + cp.capacity()) * sizeof(Real);
   return b;
 }

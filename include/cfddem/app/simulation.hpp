@@ -2,6 +2,7 @@
 #pragma once
 #include <memory>
 
+#include "cfddem/coupling/coupler.hpp"
 #include "cfddem/dem/dem_solver.hpp"
 #include "cfddem/diag/monitors.hpp"
 #include "cfddem/io/snapshot.hpp"
@@ -31,6 +32,7 @@ class Simulation {
   RunSummary run(Real t_stop = -1);
   gas::GasSolver& gas() { return *gas_; }
   dem::DemSolver* dem() { return dem_.get(); }  // null without particles
+  coupling::Coupler* coupler() { return coupler_.get(); }  // null without particles
   const grid::Grid& grid() const { return *grid_; }
   Real time() const { return t_; }
 
@@ -42,6 +44,7 @@ class Simulation {
   std::unique_ptr<gas::GasSolver> gas_;
   std::unique_ptr<comm::Decomposition> dec_;
   std::unique_ptr<dem::DemSolver> dem_;
+  std::unique_ptr<coupling::Coupler> coupler_;
   Real dem_dt_ = 0;  // largest DEM step allowed [s]
   std::unique_ptr<io::SnapshotWriter> snap_;
   std::unique_ptr<diag::Monitors> mon_;

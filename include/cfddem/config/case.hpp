@@ -185,6 +185,14 @@ struct ParticlesConfig {
   Real dt_fraction = 0.05;  // DEM step as a fraction of the collision time [-]
 };
 
+enum class Drag { None, Gidaspow, Beetstra, WenYu };
+enum class HeatTransfer { None, Gunn };
+struct CouplingConfig {  // gas-particle coupling (used when there are particles)
+  Drag drag = Drag::Gidaspow;
+  bool pressure_force = true;             // -V grad p on each particle
+  HeatTransfer heat = HeatTransfer::Gunn;  // used when gas.energy is on
+  Real kernel_width = 1;                  // hat kernel half-width over the cell size, (0, 1]
+};
 struct CaseConfig {
   std::string file;  // where it came from
   std::string title;
@@ -199,6 +207,7 @@ struct CaseConfig {
   SolverConfig solver;
   OutputConfig output;
   ParticlesConfig particles;
+  CouplingConfig coupling;
   std::vector<std::pair<std::string, std::string>> petsc;
 };
 

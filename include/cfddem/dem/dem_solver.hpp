@@ -31,6 +31,7 @@ struct DemParams {
   Real skin = 0;                   // Verlet skin [m]; 0: a tenth of the largest diameter
   bool thermal = false;            // carry temperatures and heat capacities
   bool frozen = false;             // fixed bed: no contact search, no integration (step does nothing)
+  bool coupled = false;            // particles carry a force from the gas (ParticleStore::fe), added each step
 };
 
 struct DemStats {  // global (reduced over ranks)

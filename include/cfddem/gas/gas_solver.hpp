@@ -12,7 +12,8 @@
 //  4. mass fluxes for the next step.
 //
 // Particle coupling enters only through fields: the gas fraction eps and the sources, each an implicit
-// coefficient and an explicit part (momentum: -K u + f; energy: -H T + Q). They are allocated on request.
+// coefficient and an explicit part (momentum: -K u + f on the faces of each velocity component; energy:
+// -H T + Q at cell centres). They are allocated on request.
 #pragma once
 #include <memory>
 #include <string>
@@ -43,8 +44,9 @@ class GasSolver {
   GasSolver(const GasSolver&) = delete;
   GasSolver& operator=(const GasSolver&) = delete;
 
-  // Sets the initial state (config.initial, porous zones). Collective.
-  void initialize();
+  // Sets the initial state (config.initial, porous zones). keep_eps: the gas fraction already set (from
+  // particles) stays. Collective.
+  void initialize(bool keep_eps = false);
   // Advances from t to t + dt. Collective. Throws BreakdownError with step, place and quantity.
   StepInfo step(Real t, Real dt);
   // Largest stable step for the current state. Collective.
@@ -54,8 +56,11 @@ class GasSolver {
   void enable_momentum_sources();  // allocates K and f
   void enable_energy_sources();    // allocates H and Q
   grid::Field& eps() { return eps_; }
-  grid::Field& K() { return K_; }              // implicit momentum coefficient [kg/(m^3 s)]
-  grid::Field& f(int d) { return f_[d]; }      // explicit momentum source [N/m^3]
+  // After writing the owned values of eps(): ghosts and boundary slots. Collective.
+  void refresh_eps();
+  bool momentum_sources() const { return K_[0].allocated(); }
+  grid::Field& K(int c) { return K_[c]; }      // implicit momentum coefficient at c-faces (fda) [kg/(m^3 s)]
+  grid::Field& f(int c) { return f_[c]; }      // explicit momentum source at c-faces (fda) [N/m^3]
   grid::Field& H() { return H_; }              // implicit energy coefficient [W/(m^3 K)]
   grid::Field& Q() { return Q_; }              // explicit energy source [W/m^3]
 
@@ -103,7 +108,7 @@ class GasSolver {
   Real T0_;
   grid::Field p_, rho_, T_, eps_, m_old_, mu_, kc_;
   grid::Field u_[3], unew_[3], F_[3];
-  grid::Field K_, f_[3], H_, Q_;
+  grid::Field K_[3], f_[3], H_, Q_;
   grid::Field K_porous_;  // Ergun resistance of porous zones (allocated when there are zones)
   Vec dp_local_ = nullptr;
   bool assembled_once_ = false;

@@ -17,6 +17,19 @@ struct IndexBox {
   Int count() const { return size(0) * size(1) * size(2); }
 };
 
+// Index c moved by s along direction d.
+inline Int3 shift(Int3 a, int d, Int s) {
+  a[d] += s;
+  return a;
+}
+// Calls fn(Int3) for every index of b, x fastest.
+template <class Fn>
+inline void for_box(const IndexBox& b, Fn&& fn) {
+  for (Int k = b.lo[2]; k < b.hi[2]; ++k)
+    for (Int j = b.lo[1]; j < b.hi[1]; ++j)
+      for (Int i = b.lo[0]; i < b.hi[0]; ++i) fn(Int3{i, j, k});
+}
+
 class Grid {
  public:
   // Collective on comm.

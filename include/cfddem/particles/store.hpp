@@ -22,12 +22,13 @@ inline Real sphere_mass(Real rho, Real d) { return rho * M_PI * d * d * d / 6; }
 
 class ParticleStore {
  public:
-  explicit ParticleStore(bool thermal = false) : thermal_(thermal) {}
+  explicit ParticleStore(bool thermal = false, bool coupled = false) : thermal_(thermal), coupled_(coupled) {}
 
   size_t size() const { return id.size(); }
   size_t n_owned() const { return n_owned_; }
   size_t n_ghost() const { return size() - n_owned_; }
   bool thermal() const { return thermal_; }
+  bool coupled() const { return coupled_; }
 
   // Appends an owned particle; only valid while there are no ghosts.
   void add_owned(Id pid, const Vec3& pos, const Vec3& vel, Real diameter, Real density, Real temp = 0,
@@ -55,12 +56,13 @@ class ParticleStore {
   std::vector<Vec3> tq;     // torque accumulator [N m] (owned)
   std::vector<Real> T;      // temperature [K] (thermal only)
   std::vector<Real> cp;     // specific heat capacity [J/(kg K)] (thermal only)
+  std::vector<Vec3> fe;     // force from the gas, constant over a flow step [N] (coupled only, owned)
 
   // Bytes held per particle slot (capacity-based), for the memory report.
   size_t bytes() const;
 
  private:
-  bool thermal_;
+  bool thermal_, coupled_;
   size_t n_owned_ = 0;
 };
 

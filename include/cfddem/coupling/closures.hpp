@@ -1,0 +1,66 @@
+// Interphase closures (formulas.md): drag laws as beta in the paper's eqs. 2 and 6 (the force on particle a
+// is beta V_a / eps_p (u - v_a)), and Gunn's (1978) Nusselt number (eq. 5).
+#pragma once
+#include <algorithm>
+#include <cmath>
+
+namespace cfddem::coupling {
+
+enum class DragLaw { None, Gidaspow, Beetstra, WenYu };
+
+// Single-sphere drag coefficient (Schiller-Naumann, 0.44 above Re 1000).
+inline double drag_cd(double re) { return re > 1000 ? 0.44 : 24 / std::max(re, 1e-300) * (1 + 0.15 * std::pow(re, 0.687)); }
+
+// Wen and Yu: beta = 3/4 C_d eps eps_p rho |u - v| / d eps^-2.65, Re = eps rho |u - v| d / mu.
+inline double beta_wen_yu(double eps, double rho, double mu, double slip, double d) {
+  const double re = eps * rho * slip * d / mu;
+  if (re <= 0) return 18 * mu * (1 - eps) * std::pow(eps, -2.65) / (d * d);  // Stokes limit of the same law
+  return 0.75 * drag_cd(re) * eps * (1 - eps) * rho * slip / d * std::pow(eps, -2.65);
+}
+// Ergun below eps = 0.8, Wen-Yu above (Gidaspow 1994).
+inline double beta_gidaspow(double eps, double rho, double mu, double slip, double d) {
+  const double ep = 1 - eps;
+  if (eps <= 0.8) return 150 * ep * ep * mu / (eps * d * d) + 1.75 * ep * rho * slip / d;
+  return beta_wen_yu(eps, rho, mu, slip, d);
+}
+// Beetstra, van der Hoef and Kuipers (2007), monodisperse: the dimensionless force F, beta = 18 mu eps phi F / d^2.
+inline double beetstra_F(double eps, double re) {
+  const double phi = 1 - eps;
+  double F = 10 * phi / (eps * eps) + eps * eps * (1 + 1.5 * std::sqrt(phi));
+  if (re > 0)
+    F += 0.413 * re / (24 * eps * eps) * (1 / eps + 3 * eps * phi + 8.4 * std::pow(re, -0.343)) /
+         (1 + std::pow(10.0, 3 * phi) * std::pow(re, -(1 + 4 * phi) / 2));
+  return F;
+}
+inline double beta_beetstra(double eps, double rho, double mu, double slip, double d) {
+  const double re = eps * rho * slip * d / mu;
+  return 18 * mu * eps * (1 - eps) * beetstra_F(eps, re) / (d * d);
+}
+inline double drag_beta(DragLaw law, double eps, double rho, double mu, double slip, double d) {
+  switch (law) {
+    case DragLaw::Gidaspow: return beta_gidaspow(eps, rho, mu, slip, d);
+    case DragLaw::Beetstra: return beta_beetstra(eps, rho, mu, slip, d);
+    case DragLaw::WenYu: return beta_wen_yu(eps, rho, mu, slip, d);
+    case DragLaw::None: break;
+  }
+  return 0;
+}
+// beta / eps_p (the drag on a particle is beta V / eps_p (u - v)), finite as eps_p -> 0: every law above
+// is eps_p times a function continuous in eps, which is taken at eps_p = 1e-6 below that.
+inline double drag_per_solids(DragLaw law, double eps, double rho, double mu, double slip, double d) {
+  const double ep = 1 - eps;
+  if (ep > 1e-6) return drag_beta(law, eps, rho, mu, slip, d) / ep;
+  // the limit: every law is eps_p times a function continuous in eps; take it at eps = 1 - 1e-6
+  const double e = 1 - 1e-6;
+  return drag_beta(law, e, rho, mu, slip, d) / 1e-6;
+}
+
+// Gunn: Nu = (7 - 10 eps + 5 eps^2)(1 + 0.7 Re^0.2 Pr^1/3) + (1.33 - 2.4 eps + 1.2 eps^2) Re^0.7 Pr^1/3,
+// Re = d eps rho |u - v| / mu.
+inline double gunn_nusselt(double eps, double re, double pr) {
+  const double p3 = std::cbrt(pr);
+  return (7 - 10 * eps + 5 * eps * eps) * (1 + 0.7 * std::pow(re, 0.2) * p3) +
+         (1.33 - 2.4 * eps + 1.2 * eps * eps) * std::pow(re, 0.7) * p3;
+}
+
+}  // namespace cfddem::coupling

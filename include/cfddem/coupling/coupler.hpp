@@ -1,0 +1,74 @@
+// Two-way gas-particle coupling (the paper's eqs. 2, 4 and 6), one flow step at a time:
+//
+//  deposit(dt)  before the gas step: the gas fraction eps from the particle volumes; for each particle the
+//               drag coefficient c = beta V / eps_p and the heat conductance hA (Gunn) at its own gas state;
+//               then c on the faces of each velocity component (implicit -K u + f in the gas momentum) and
+//               hA at cell centres (implicit -H T + Q in the gas energy).
+//  exchange(dt) after the gas step: each particle gets F = c (u - v) - V grad p with the new gas velocity
+//               and pressure, held constant over the DEM sub-steps, and its temperature moves towards the
+//               new gas temperature.
+//
+// Both exchanges use effective coefficients c_eff = m/dt (1 - exp(-c dt/m)) and
+// (hA)_eff = m cp/dt (1 - exp(-hA dt/(m cp))): the exact relaxation of a particle over the step towards a
+// fixed gas state. So a particle never overshoots the gas velocity or temperature, however small it is
+// (stable at the flow time step), and the gas, implicit in the same coefficients with the same kernel
+// weights, loses exactly what the particles gain, to round-off.
+#pragma once
+#include <petscdmda.h>
+
+#include <vector>
+
+#include "cfddem/coupling/closures.hpp"
+#include "cfddem/coupling/kernel.hpp"
+#include "cfddem/dem/dem_solver.hpp"
+#include "cfddem/gas/gas_solver.hpp"
+
+namespace cfddem::coupling {
+
+struct ExchangeTotals {  // of the last exchange, summed over ranks
+  Vec3 drag_impulse{0, 0, 0};  // on the particles over the step [N s]
+  Vec3 pressure_impulse{0, 0, 0};
+  Real heat = 0;               // into the particles over the step [J]
+};
+
+class Coupler {
+ public:
+  // Collective. Enables the gas's particle sources.
+  Coupler(gas::GasSolver& gas, dem::DemSolver& dem, const config::CaseConfig& cfg);
+  ~Coupler();
+  Coupler(const Coupler&) = delete;
+  Coupler& operator=(const Coupler&) = delete;
+
+  // The gas fraction only (at the start, before the gas's initial state is set from it). Collective.
+  void deposit_volume();
+  // Collective; see above.
+  void deposit(Real dt);
+  void exchange(Real dt);
+  const ExchangeTotals& totals() const { return totals_; }
+  // What the gas lost to the particles in the step just taken, from its own fields (collective):
+  // dt sum over faces V (K u - f) and dt sum over cells V (H T - Q).
+  Vec3 gas_momentum_loss(Real dt) const;
+  Real gas_heat_loss(Real dt) const;
+  const Kernel& kernel() const { return kernel_; }
+
+ private:
+  struct Stencil {
+    AxisWeights cell[3];  // cell weights per axis
+    AxisWeights face[3];  // face weights of component c along axis c
+  };
+  Stencil stencil(const Vec3& x) const;
+  void reduce_cells(Vec local, Vec global);
+
+  gas::GasSolver& gas_;
+  dem::DemSolver& dem_;
+  const config::CaseConfig& cfg_;
+  Kernel kernel_;
+  DragLaw drag_;
+  bool heat_;
+  DM cda_ = nullptr, fda6_ = nullptr;  // cell deposits (volume, H, Q) and face deposits (K, f per component)
+  Vec cl_ = nullptr, cg_ = nullptr, fl_ = nullptr, fg_ = nullptr;
+  std::vector<Real> c_eff_, h_eff_;  // per owned particle, from deposit to exchange
+  ExchangeTotals totals_;
+};
+
+}  // namespace cfddem::coupling

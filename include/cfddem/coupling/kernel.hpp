@@ -1,0 +1,87 @@
+// The smoothed delta of the paper's eqs. 2 and 4: a separable hat kernel of half-width b_d (a fraction of
+// the cell size h_d, at most one cell, so a particle reaches only the cells next to its own and the one
+// ghost layer of the grid suffices). Each cell receives the integral of the kernel over the cell; the part
+// beyond a domain face is reflected back into the domain, and the weights are normalised, so a particle's
+// weights sum to 1 to round-off: particle volume, momentum and heat are conserved exactly, next to walls
+// too. With b = h the kernel is the cloud-in-cell (trilinear) weighting. A direction with one cell (the
+// depth of a pseudo-2-D bed) puts everything into that cell.
+//
+// Face weights for the velocity component along d come from the cell weights: face j (between cells j-1
+// and j) takes half of each neighbour's weight, boundary faces are dropped and the rest renormalised. The
+// same weights deposit the drag coefficient on the gas faces and average the gas velocity for the particle,
+// so the drag the particle receives is exactly what the gas loses.
+#pragma once
+#include <algorithm>
+#include <cmath>
+
+#include "cfddem/grid/grid.hpp"
+
+namespace cfddem::coupling {
+
+struct AxisWeights {
+  Int first = 0;   // first cell (or face) index
+  int count = 0;   // how many (0: none)
+  Real w[4] = {0, 0, 0, 0};
+};
+
+class Kernel {
+ public:
+  // fraction: b_d / h_d in (0, 1].
+  Kernel(const grid::Grid& g, Real fraction) : lo_(g.origin()), h_(g.h()), n_(g.cells()) {
+    for (int d = 0; d < 3; ++d) b_[d] = fraction * h_[d];
+  }
+  Real half_width(int d) const { return b_[d]; }
+
+  AxisWeights cells(int d, Real x) const {
+    AxisWeights a;
+    if (n_[d] == 1) {
+      a.count = 1;
+      a.w[0] = 1;
+      return a;
+    }
+    const Int own = std::clamp<Int>(static_cast<Int>(std::floor((x - lo_[d]) / h_[d])), 0, n_[d] - 1);
+    a.first = std::max<Int>(0, own - 1);
+    const Int last = std::min<Int>(n_[d] - 1, own + 1);
+    a.count = static_cast<int>(last - a.first + 1);
+    const Real hi = lo_[d] + n_[d] * h_[d], b = b_[d];
+    const Real img[3] = {x, 2 * lo_[d] - x, 2 * hi - x};
+    Real sum = 0;
+    for (int k = 0; k < a.count; ++k) {
+      const Real f0 = lo_[d] + (a.first + k) * h_[d], f1 = f0 + h_[d];
+      Real w = 0;
+      for (Real xi : img) w += cdf((f1 - xi) / b) - cdf((f0 - xi) / b);
+      a.w[k] = w;
+      sum += w;
+    }
+    for (int k = 0; k < a.count; ++k) a.w[k] /= sum;
+    return a;
+  }
+
+  // Interior faces of direction d (1..n_d-1) with their weights; count 0 if there are none.
+  AxisWeights faces(int d, Real x) const {
+    AxisWeights a, c = cells(d, x);
+    Real sum = 0;
+    for (Int j = std::max<Int>(1, c.first); j <= std::min<Int>(n_[d] - 1, c.first + c.count); ++j) {
+      const Real wm = j - 1 >= c.first && j - 1 < c.first + c.count ? c.w[j - 1 - c.first] : 0;
+      const Real wp = j >= c.first && j < c.first + c.count ? c.w[j - c.first] : 0;
+      if (a.count == 0) a.first = j;
+      a.w[a.count++] = 0.5 * (wm + wp);
+      sum += 0.5 * (wm + wp);
+    }
+    if (sum <= 0) return AxisWeights{};
+    for (int k = 0; k < a.count; ++k) a.w[k] /= sum;
+    return a;
+  }
+
+ private:
+  // Cumulative integral of the unit hat kernel on [-1, 1].
+  static Real cdf(Real u) {
+    if (u <= -1) return 0;
+    if (u >= 1) return 1;
+    return u < 0 ? 0.5 * (1 + u) * (1 + u) : 1 - 0.5 * (1 - u) * (1 - u);
+  }
+  Vec3 lo_, h_, b_;
+  Int3 n_;
+};
+
+}  // namespace cfddem::coupling

@@ -1,0 +1,294 @@
+#include "cfddem/coupling/coupler.hpp"
+
+#include <cmath>
+
+#include "cfddem/core/error.hpp"
+#include "cfddem/core/log.hpp"
+
+namespace cfddem::coupling {
+
+namespace {
+
+DragLaw drag_of(config::Drag d) {
+  switch (d) {
+    case config::Drag::Gidaspow: return DragLaw::Gidaspow;
+    case config::Drag::Beetstra: return DragLaw::Beetstra;
+    case config::Drag::WenYu: return DragLaw::WenYu;
+    case config::Drag::None: break;
+  }
+  return DragLaw::None;
+}
+
+// m/dt (1 - exp(-k dt/m)): the coefficient that relaxes m dv/dt = k (u - v) exactly over dt.
+Real effective(Real k, Real m, Real dt) {
+  const Real x = k * dt / m;
+  return x < 1e-8 ? k * (1 - 0.5 * x) : m / dt * -std::expm1(-x);
+}
+
+// DMDAVecGetArrayDOF access in global indices.
+struct DofArray {
+  DofArray(DM da, Vec v, bool ro) : da_(da), v_(v), ro_(ro) {
+    if (ro_) CFD_PETSC(DMDAVecGetArrayDOFRead(da_, v_, &a_));
+    else CFD_PETSC(DMDAVecGetArrayDOF(da_, v_, &a_));
+  }
+  ~DofArray() {
+    if (ro_) DMDAVecRestoreArrayDOFRead(da_, v_, &a_);
+    else DMDAVecRestoreArrayDOF(da_, v_, &a_);
+  }
+  PetscScalar& operator()(const Int3& c, int k) { return static_cast<PetscScalar****>(a_)[c[2]][c[1]][c[0]][k]; }
+  DM da_;
+  Vec v_;
+  bool ro_;
+  void* a_ = nullptr;
+};
+
+}  // namespace
+
+Coupler::Coupler(gas::GasSolver& gas, dem::DemSolver& dem, const config::CaseConfig& cfg)
+    : gas_(gas), dem_(dem), cfg_(cfg), kernel_(gas.grid(), cfg.coupling.kernel_width), drag_(drag_of(cfg.coupling.drag)),
+      heat_(gas.energy() && cfg.coupling.heat == config::HeatTransfer::Gunn) {
+  const grid::Grid& g = gas.grid();
+  // Unresolved particles: the kernel reaches one cell, so a particle must fit in a cell.
+  Real dmax = 0;
+  const auto& p = dem.particles();
+  for (size_t i = 0; i < p.n_owned(); ++i) dmax = std::max(dmax, p.d[i]);
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &dmax, 1, MPI_DOUBLE, MPI_MAX, g.comm()));
+  for (int d = 0; d < 3; ++d)
+    if (g.cells()[d] > 1 && g.h()[d] < dmax)
+      throw InputError(format("%s: grid.cells: cells of %.3e m in direction %c are smaller than the largest particle "
+                              "(%.3e m); the unresolved CFD-DEM model needs cells of at least one diameter",
+                              cfg.file.c_str(), g.h()[d], "xyz"[d], dmax));
+  if (heat_ && !p.thermal()) throw Error("coupling: heat transfer needs particle temperatures");
+  CFD_PETSC(DMDACreateCompatibleDMDA(g.da(), 3, &cda_));
+  CFD_PETSC(DMDACreateCompatibleDMDA(g.fda(), 6, &fda6_));
+  CFD_PETSC(DMCreateLocalVector(cda_, &cl_));
+  CFD_PETSC(DMCreateGlobalVector(cda_, &cg_));
+  CFD_PETSC(DMCreateLocalVector(fda6_, &fl_));
+  CFD_PETSC(DMCreateGlobalVector(fda6_, &fg_));
+  if (drag_ != DragLaw::None) gas.enable_momentum_sources();
+  if (heat_) gas.enable_energy_sources();
+}
+
+Coupler::~Coupler() {
+  VecDestroy(&cl_);
+  VecDestroy(&cg_);
+  VecDestroy(&fl_);
+  VecDestroy(&fg_);
+  DMDestroy(&cda_);
+  DMDestroy(&fda6_);
+}
+
+Coupler::Stencil Coupler::stencil(const Vec3& x) const {
+  Stencil s;
+  for (int d = 0; d < 3; ++d) {
+    s.cell[d] = kernel_.cells(d, x[d]);
+    s.face[d] = kernel_.faces(d, x[d]);
+  }
+  return s;
+}
+
+template <class F>
+static void for_cells(const AxisWeights* a, F&& f) {
+  for (int k = 0; k < a[2].count; ++k)
+    for (int j = 0; j < a[1].count; ++j)
+      for (int i = 0; i < a[0].count; ++i)
+        f(Int3{a[0].first + i, a[1].first + j, a[2].first + k}, a[0].w[i] * a[1].w[j] * a[2].w[k]);
+}
+// Faces of component c: face weights along c, cell weights across.
+template <class F>
+static void for_faces(const AxisWeights* cell, const AxisWeights* face, int c, F&& f) {
+  AxisWeights a[3] = {cell[0], cell[1], cell[2]};
+  a[c] = face[c];
+  for_cells(a, f);
+}
+
+void Coupler::reduce_cells(Vec local, Vec global) {
+  CFD_PETSC(VecSet(global, 0));
+  CFD_PETSC(DMLocalToGlobalBegin(cda_, local, ADD_VALUES, global));
+  CFD_PETSC(DMLocalToGlobalEnd(cda_, local, ADD_VALUES, global));
+}
+
+void Coupler::deposit_volume() {
+  const grid::Grid& g = gas_.grid();
+  const auto& p = dem_.particles();
+  CFD_PETSC(VecSet(cl_, 0));
+  {
+    DofArray a(cda_, cl_, false);
+    for (size_t i = 0; i < p.n_owned(); ++i) {
+      const Stencil s = stencil(p.x[i]);
+      const Real V = particles::sphere_volume(p.d[i]);
+      for_cells(s.cell, [&](const Int3& c, Real w) { a(c, 0) += w * V; });
+    }
+  }
+  reduce_cells(cl_, cg_);
+  const Real Vc = g.cell_volume();
+  {
+    DofArray a(cda_, cg_, true);
+    grid::Array3 eps(g.da(), gas_.eps().l);
+    grid::for_box(g.owned(), [&](const Int3& c) { eps.at(c) = 1 - a(c, 0) / Vc; });
+  }
+  gas_.refresh_eps();
+}
+
+void Coupler::deposit(Real dt) {
+  const grid::Grid& g = gas_.grid();
+  auto& p = dem_.particles();
+  const size_t n = p.n_owned();
+  c_eff_.assign(n, 0);
+  h_eff_.assign(heat_ ? n : 0, 0);
+  const gas::Properties& pr = gas_.props();
+  CFD_PETSC(VecSet(cl_, 0));
+  CFD_PETSC(VecSet(fl_, 0));
+  {
+    DofArray ca(cda_, cl_, false), fa(fda6_, fl_, false);
+    grid::Array3 eps(g.da(), gas_.eps().l, true), rho(g.da(), gas_.rho().l, true);
+    std::unique_ptr<grid::Array3> T, U[3];
+    if (gas_.energy()) T = std::make_unique<grid::Array3>(g.da(), gas_.T().l, true);
+    for (int c = 0; c < 3; ++c) U[c] = std::make_unique<grid::Array3>(g.fda(), gas_.u(c).l, true);
+    for (size_t i = 0; i < n; ++i) {
+      const Stencil s = stencil(p.x[i]);
+      const Real V = particles::sphere_volume(p.d[i]);
+      Real e = 0, r = 0, Tg = 0;
+      for_cells(s.cell, [&](const Int3& c, Real w) {
+        e += w * eps.at(c);
+        r += w * rho.at(c);
+        Tg += w * (T ? T->at(c) : gas_.uniform_T());
+        ca(c, 0) += w * V;
+      });
+      Vec3 u{0, 0, 0};
+      for (int c = 0; c < 3; ++c) for_faces(s.cell, s.face, c, [&](const Int3& f, Real w) { u[c] += w * U[c]->at(f); });
+      Real slip2 = 0;
+      for (int c = 0; c < 3; ++c) slip2 += (u[c] - p.v[i][c]) * (u[c] - p.v[i][c]);
+      const Real slip = std::sqrt(slip2), mu = pr.mu(Tg);
+      if (drag_ != DragLaw::None) {
+        const Real k = drag_per_solids(drag_, e, r, mu, slip, p.d[i]) * V;
+        const Real ce = effective(k, p.m[i], dt);
+        c_eff_[i] = ce;
+        for (int c = 0; c < 3; ++c)
+          for_faces(s.cell, s.face, c, [&](const Int3& f, Real w) {
+            fa(f, 2 * c) += w * ce;
+            fa(f, 2 * c + 1) += w * ce * p.v[i][c];
+          });
+      }
+      if (heat_) {
+        const Real kg = pr.k(Tg), re = p.d[i] * e * r * slip / mu, prn = mu * pr.cfg.cp / kg;
+        const Real hA = gunn_nusselt(e, re, prn) * kg / p.d[i] * M_PI * p.d[i] * p.d[i];
+        const Real he = effective(hA, p.m[i] * p.cp[i], dt);
+        h_eff_[i] = he;
+        for_cells(s.cell, [&](const Int3& c, Real w) {
+          ca(c, 1) += w * he;
+          ca(c, 2) += w * he * p.T[i];
+        });
+      }
+    }
+  }
+  reduce_cells(cl_, cg_);
+  const Real Vc = g.cell_volume();
+  {
+    DofArray a(cda_, cg_, true);
+    grid::Array3 eps(g.da(), gas_.eps().l);
+    std::unique_ptr<grid::Array3> H, Q;
+    if (heat_) {
+      H = std::make_unique<grid::Array3>(g.da(), gas_.H().l);
+      Q = std::make_unique<grid::Array3>(g.da(), gas_.Q().l);
+    }
+    grid::for_box(g.owned(), [&](const Int3& c) {
+      eps.at(c) = 1 - a(c, 0) / Vc;
+      if (H) {
+        H->at(c) = a(c, 1) / Vc;
+        Q->at(c) = a(c, 2) / Vc;
+      }
+    });
+  }
+  gas_.refresh_eps();
+  if (drag_ != DragLaw::None) {
+    CFD_PETSC(VecSet(fg_, 0));
+    CFD_PETSC(DMLocalToGlobalBegin(fda6_, fl_, ADD_VALUES, fg_));
+    CFD_PETSC(DMLocalToGlobalEnd(fda6_, fl_, ADD_VALUES, fg_));
+    DofArray a(fda6_, fg_, true);
+    PetscInt xs, ys, zs, xm, ym, zm;
+    CFD_PETSC(DMDAGetCorners(g.fda(), &xs, &ys, &zs, &xm, &ym, &zm));
+    const grid::IndexBox box{{xs, ys, zs}, {xs + xm, ys + ym, zs + zm}};
+    for (int c = 0; c < 3; ++c) {
+      grid::Array3 K(g.fda(), gas_.K(c).l), f(g.fda(), gas_.f(c).l);
+      grid::for_box(box, [&](const Int3& x) {
+        K.at(x) = a(x, 2 * c) / Vc;
+        f.at(x) = a(x, 2 * c + 1) / Vc;
+      });
+    }
+  }
+}
+
+void Coupler::exchange(Real dt) {
+  const grid::Grid& g = gas_.grid();
+  auto& p = dem_.particles();
+  const size_t n = p.n_owned();
+  if (c_eff_.size() != n) throw Error("Coupler::exchange without deposit");
+  totals_ = ExchangeTotals{};
+  grid::Array3 pr(g.da(), gas_.p().l, true);
+  std::unique_ptr<grid::Array3> T, U[3];
+  if (heat_) T = std::make_unique<grid::Array3>(g.da(), gas_.T().l, true);
+  for (int c = 0; c < 3; ++c) U[c] = std::make_unique<grid::Array3>(g.fda(), gas_.u(c).l, true);
+  const Vec3& h = g.h();
+  double loc[7] = {0, 0, 0, 0, 0, 0, 0};
+  for (size_t i = 0; i < n; ++i) {
+    const Stencil s = stencil(p.x[i]);
+    const Real V = particles::sphere_volume(p.d[i]);
+    Vec3 F{0, 0, 0};
+    for (int c = 0; c < 3; ++c) {
+      Real u = 0, gp = 0;
+      for_faces(s.cell, s.face, c, [&](const Int3& f, Real w) {
+        u += w * U[c]->at(f);
+        gp += w * (pr.at(f) - pr.at(grid::shift(f, c, -1))) / h[c];
+      });
+      const Real fd = c_eff_[i] * (u - p.v[i][c]);
+      const Real fp = cfg_.coupling.pressure_force ? -V * gp : 0;
+      F[c] = fd + fp;
+      loc[c] += dt * fd;
+      loc[3 + c] += dt * fp;
+    }
+    if (p.coupled()) p.fe[i] = F;
+    if (heat_) {
+      Real Tg = 0;
+      for_cells(s.cell, [&](const Int3& c, Real w) { Tg += w * T->at(c); });
+      const Real q = dt * h_eff_[i] * (Tg - p.T[i]);
+      p.T[i] += q / (p.m[i] * p.cp[i]);
+      loc[6] += q;
+    }
+  }
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, loc, 7, MPI_DOUBLE, MPI_SUM, g.comm()));
+  totals_.drag_impulse = {loc[0], loc[1], loc[2]};
+  totals_.pressure_impulse = {loc[3], loc[4], loc[5]};
+  totals_.heat = loc[6];
+}
+
+Vec3 Coupler::gas_momentum_loss(Real dt) const {
+  const grid::Grid& g = gas_.grid();
+  double loc[3] = {0, 0, 0};
+  if (gas_.momentum_sources()) {
+    auto& gs = const_cast<gas::GasSolver&>(gas_);
+    for (int c = 0; c < 3; ++c) {
+      grid::Array3 K(g.fda(), gs.K(c).l, true), f(g.fda(), gs.f(c).l, true), u(g.fda(), gs.u(c).l, true);
+      grid::for_box(g.face_owned(c), [&](const Int3& x) {
+        if (x[c] == 0 || x[c] == g.cells()[c]) return;  // boundary faces take no particle source
+        loc[c] += dt * g.cell_volume() * (K.at(x) * u.at(x) - f.at(x));
+      });
+    }
+  }
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, loc, 3, MPI_DOUBLE, MPI_SUM, g.comm()));
+  return {loc[0], loc[1], loc[2]};
+}
+
+Real Coupler::gas_heat_loss(Real dt) const {
+  const grid::Grid& g = gas_.grid();
+  double loc = 0;
+  if (heat_) {
+    auto& gs = const_cast<gas::GasSolver&>(gas_);
+    grid::Array3 H(g.da(), gs.H().l, true), Q(g.da(), gs.Q().l, true), T(g.da(), gs.T().l, true);
+    grid::for_box(g.owned(), [&](const Int3& c) { loc += dt * g.cell_volume() * (H.at(c) * T.at(c) - Q.at(c)); });
+  }
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &loc, 1, MPI_DOUBLE, MPI_SUM, g.comm()));
+  return loc;
+}
+
+}  // namespace cfddem::coupling

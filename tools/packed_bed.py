@@ -1,0 +1,153 @@
+#!/usr/bin/python3
+"""Packed-bed heating against the two-equation analytical solution (the paper's section 3, eq. 7;
+formulas.md "Packed-bed heating").
+
+  /usr/bin/python3 tools/packed_bed.py out/packed_bed_heating [--case cases/packed_bed_heating/case.yaml]
+      [--plot fig.png] [--csv profiles.csv]
+
+Reads every fields_*.h5 snapshot: the water temperature averaged over each cross-section of cells, and the
+particle temperature averaged over the particles of each cell layer, along the bed. The analytical
+T*(x, y) uses h from Gunn's correlation at the bed's mean porosity and Re = rho U0 d / mu (what the
+simulation uses in the uniform bed), x = h a z / (rho Cp U0), y = B (t - z/u), a = 6 eps_p / d.
+Prints max |T* - T*_analytic| and max |Tp* - Tp*_analytic| over the bed (cell layers whose centres lie
+inside it) at each time and overall; exit status 1 if --max is given and exceeded.
+"""
+import argparse
+import glob
+import math
+import os
+import sys
+
+import h5py
+import numpy as np
+
+
+def t_star(x, y, n=4001):
+    """T* = 1 - e^-y int_0^x e^-s I0(2 sqrt(y s)) ds (x, y >= 0); 0 for y < 0."""
+    if y < 0:
+        return 0.0
+    if x <= 0:
+        return 1.0
+    s = np.linspace(0.0, x, n)
+    f = np.exp(-s - y) * np.i0(2 * np.sqrt(y * s))
+    return 1.0 - float(np.trapz(f, s) if not hasattr(np, "trapezoid") else np.trapezoid(f, s))
+
+
+def tp_star(x, y):
+    """Tp*(x, y) = 1 - T*(y, x) (the symmetry of the two-equation model)."""
+    if y < 0:
+        return 0.0
+    return 1.0 - t_star(y, x)
+
+
+def gunn_nu(eps, re, pr):
+    p3 = pr ** (1 / 3)
+    return (7 - 10 * eps + 5 * eps ** 2) * (1 + 0.7 * re ** 0.2 * p3) + (1.33 - 2.4 * eps + 1.2 * eps ** 2) * re ** 0.7 * p3
+
+
+def self_test():
+    # formulas.md, computed independently
+    for x, y, ts, tps in [(1, 1, 0.654254, 0.345746), (2, 2, 0.603501, 0.396499), (5, 3, 0.298193, 0.185061),
+                          (10, 10, 0.544890, 0.455110)]:
+        a, b = t_star(x, y), tp_star(x, y)
+        if abs(a - ts) > 2e-6 or abs(b - tps) > 2e-6:
+            sys.exit(f"analytical solution wrong at x={x}, y={y}: {a:.6f} {b:.6f} against {ts} {tps}")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("out")
+    ap.add_argument("--d", type=float, default=0.00395)
+    ap.add_argument("--rho", type=float, default=1000.0)
+    ap.add_argument("--mu", type=float, default=0.001)
+    ap.add_argument("--k", type=float, default=0.5)
+    ap.add_argument("--cp", type=float, default=4187.0)
+    ap.add_argument("--rho-p", type=float, default=8400.0)
+    ap.add_argument("--cp-p", type=float, default=385.0)
+    ap.add_argument("--u0", type=float, default=0.1)
+    ap.add_argument("--t0", type=float, default=293.0)
+    ap.add_argument("--tin", type=float, default=353.0)
+    ap.add_argument("--bed", type=float, default=0.5, help="bed length from the inlet [m]")
+    ap.add_argument("--height", type=float, default=1.0, help="channel length [m]")
+    ap.add_argument("--plot")
+    ap.add_argument("--csv")
+    ap.add_argument("--max", type=float, help="fail if the largest fluid |dT*| at t >= --from exceeds this")
+    ap.add_argument("--from", dest="t_from", type=float, default=0.0, help="first time checked against --max [s]")
+    a = ap.parse_args()
+    self_test()
+    files = sorted(glob.glob(os.path.join(a.out, "fields_*.h5")))
+    if not files:
+        sys.exit(f"no fields_*.h5 in {a.out}")
+    rows, curves = [], []
+    worst = worst_p = 0.0
+    for fn in files:
+        with h5py.File(fn, "r") as f:
+            t = float(f.attrs["time"])
+            if t <= 0:
+                continue
+            T = f["T"][...]          # (nz, ny, nx)
+            eps = f["eps"][...]
+            xp = f["particles/position"][...]
+            Tp = f["particles/temperature"][...]
+        nz = T.shape[0]
+        dz = a.height / nz
+        zc = (np.arange(nz) + 0.5) * dz
+        inside = zc < a.bed
+        eps_bed = float(eps[inside].mean())
+        re = a.rho * a.u0 * a.d / a.mu
+        pr = a.mu * a.cp / a.k
+        h = gunn_nu(eps_bed, re, pr) * a.k / a.d
+        area = 6 * (1 - eps_bed) / a.d
+        u = a.u0 / eps_bed
+        B = h * area / ((1 - eps_bed) * a.rho_p * a.cp_p)
+        Tg = (T.mean(axis=(1, 2)) - a.t0) / (a.tin - a.t0)
+        layer = np.clip((xp[:, 2] / dz).astype(int), 0, nz - 1)
+        cnt = np.bincount(layer, minlength=nz)
+        Tpl = np.bincount(layer, weights=Tp, minlength=nz) / np.maximum(cnt, 1)
+        Tpl = (Tpl - a.t0) / (a.tin - a.t0)
+        an, anp = [], []
+        for z in zc:
+            x = h * area * z / (a.rho * a.cp * a.u0)
+            y = B * (t - z / u)
+            an.append(t_star(x, y))
+            anp.append(tp_star(x, y))
+        an, anp = np.array(an), np.array(anp)
+        err = float(np.max(np.abs(Tg[inside] - an[inside])))
+        errp = float(np.max(np.abs(Tpl[inside & (cnt > 0)] - anp[inside & (cnt > 0)])))
+        if t >= a.t_from - 1e-9:
+            worst, worst_p = max(worst, err), max(worst_p, errp)
+        print(f"t = {t:.3f} s: max |dT*| fluid {err:.4f}, particles {errp:.4f} (eps_bed {eps_bed:.4f}, h {h:.0f} W/m2K)")
+        curves.append((t, zc[inside], Tg[inside], Tpl[inside], an[inside], anp[inside]))
+        for i in np.nonzero(inside)[0]:
+            rows.append((t, zc[i], Tg[i], an[i], Tpl[i], anp[i]))
+    print(f"max |dT*| over t >= {a.t_from:g} s: fluid {worst:.4f}, particles {worst_p:.4f}")
+    if a.csv:
+        with open(a.csv, "w") as f:
+            f.write("t,z,T_star,T_star_analytic,Tp_star,Tp_star_analytic\n")
+            for r in rows:
+                f.write(",".join(f"{v:.6g}" for v in r) + "\n")
+    if a.plot:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        for t, z, tg, tp, an, anp in curves:
+            l, = ax.plot(z, tg, "-", lw=1.5, label=f"fluid, t = {t:g} s")
+            ax.plot(z, an, "k:", lw=1)
+            ax.plot(z, tp, "--", color=l.get_color(), lw=1)
+            ax.plot(z, anp, "k-.", lw=0.7)
+        ax.plot([], [], "k:", label="analytical, fluid (eq. 7)")
+        ax.plot([], [], "k-.", label="analytical, particles")
+        ax.plot([], [], "k--", label="particles (simulation)")
+        ax.set_xlabel("z [m]")
+        ax.set_ylabel("T* = (T - T0)/(T_in - T0)")
+        ax.set_title("packed-bed heating: cross-section averages")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(a.plot, dpi=120)
+    if a.max is not None and worst > a.max:
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()
