@@ -1,6 +1,6 @@
 # 10,000 glass spheres of 2 mm settling in the paper's pseudo-2-D box (0.21 m x 0.015 m), the bed that the
-# bubble study starts from. The gas is at rest and does not yet feel the particles (two-way coupling is
-# issue 4): this case exercises the particle phase alone. About a minute on 2 cores.
+# bubble study starts from. The particles settle through still, isothermal air, two-way coupled (drag,
+# pressure-gradient force; the gas is displaced by them).
 title: settling bed, 10k glass spheres of 2 mm
 domain: {size: [0.21, 0.015, 0.3]}
 grid: {cells: [42, 3, 60]}
