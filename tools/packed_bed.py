@@ -30,7 +30,7 @@ def t_star(x, y, n=4001):
         return 1.0
     s = np.linspace(0.0, x, n)
     f = np.exp(-s - y) * np.i0(2 * np.sqrt(y * s))
-    return 1.0 - float(np.trapz(f, s) if not hasattr(np, "trapezoid") else np.trapezoid(f, s))
+    return 1.0 - float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(s)))  # trapezoidal rule
 
 
 def tp_star(x, y):

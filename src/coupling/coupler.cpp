@@ -266,7 +266,7 @@ Vec3 Coupler::gas_momentum_loss(Real dt) const {
   const grid::Grid& g = gas_.grid();
   double loc[3] = {0, 0, 0};
   if (gas_.momentum_sources()) {
-    auto& gs = const_cast<gas::GasSolver&>(gas_);
+    gas::GasSolver& gs = gas_;  // a reference member: usable from a const method
     for (int c = 0; c < 3; ++c) {
       grid::Array3 K(g.fda(), gs.K(c).l, true), f(g.fda(), gs.f(c).l, true), u(g.fda(), gs.u(c).l, true);
       grid::for_box(g.face_owned(c), [&](const Int3& x) {
@@ -283,7 +283,7 @@ Real Coupler::gas_heat_loss(Real dt) const {
   const grid::Grid& g = gas_.grid();
   double loc = 0;
   if (heat_) {
-    auto& gs = const_cast<gas::GasSolver&>(gas_);
+    gas::GasSolver& gs = gas_;  // a reference member: usable from a const method
     grid::Array3 H(g.da(), gs.H().l, true), Q(g.da(), gs.Q().l, true), T(g.da(), gs.T().l, true);
     grid::for_box(g.owned(), [&](const Int3& c) { loc += dt * g.cell_volume() * (H.at(c) * T.at(c) - Q.at(c)); });
   }
