@@ -15,8 +15,8 @@ using particles::ParticleStore;
 
 namespace {
 
-// Fixed part of a particle record in doubles: id, x, v, w, d, m, (T, cp), (fe), memo count.
-size_t record_doubles(const ParticleStore& p) { return 1 + 9 + 2 + (p.thermal() ? 2 : 0) + (p.coupled() ? 3 : 0) + 1; }
+// Fixed part of a particle record in doubles: id, x, v, w, d, m, (T, cp), (fe, fn), memo count.
+size_t record_doubles(const ParticleStore& p) { return 1 + 9 + 2 + (p.thermal() ? 2 : 0) + (p.coupled() ? 6 : 0) + 1; }
 
 void pack(const ParticleStore& p, size_t i, std::vector<double>& b) {
   b.push_back(std::bit_cast<double>(p.id[i]));
@@ -29,8 +29,10 @@ void pack(const ParticleStore& p, size_t i, std::vector<double>& b) {
     b.push_back(p.T[i]);
     b.push_back(p.cp[i]);
   }
-  if (p.coupled())
+  if (p.coupled()) {
     for (int c = 0; c < 3; ++c) b.push_back(p.fe[i][c]);
+    for (int c = 0; c < 3; ++c) b.push_back(p.fn[i][c]);
+  }
 }
 
 size_t unpack(ParticleStore& p, size_t i, const double* b) {
@@ -45,8 +47,10 @@ size_t unpack(ParticleStore& p, size_t i, const double* b) {
     p.T[i] = b[k++];
     p.cp[i] = b[k++];
   }
-  if (p.coupled())
+  if (p.coupled()) {
     for (int c = 0; c < 3; ++c) p.fe[i][c] = b[k++];
+    for (int c = 0; c < 3; ++c) p.fn[i][c] = b[k++];
+  }
   p.f[i] = {0, 0, 0};
   p.tq[i] = {0, 0, 0};
   return k;

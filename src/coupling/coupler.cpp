@@ -25,6 +25,13 @@ Real effective(Real k, Real m, Real dt) {
   return x < 1e-8 ? k * (1 - 0.5 * x) : m / dt * -std::expm1(-x);
 }
 
+// The lag of the drag's reference velocity: over a flow step dt a particle relaxes towards the gas
+// velocity u with time constant tau = m/k (x = dt/tau) while its other forces give it an acceleration a,
+// held constant: v(dt) = u + a tau + (v0 - u - a tau) e^-x. Its drag impulse is then
+// m (1 - e^-x) (u - v*) with v* = v0 + a phi and phi = dt/(1 - e^-x) - tau, which goes from dt/2 (large
+// particles) to dt (small ones).
+Real lag(Real x, Real dt) { return x < 1e-4 ? dt * (0.5 + x / 12) : dt / -std::expm1(-x) - dt / x; }
+
 // DMDAVecGetArrayDOF access in global indices.
 struct DofArray {
   DofArray(DM da, Vec v, bool ro) : da_(da), v_(v), ro_(ro) {
@@ -102,6 +109,14 @@ static void for_faces(const AxisWeights* cell, const AxisWeights* face, int c, F
   for_cells(a, f);
 }
 
+// The pressure gradient at a particle: the face differences interpolated like the velocity.
+static Vec3 grad_p(const AxisWeights* cell, const AxisWeights* face, const grid::Array3& p, const Vec3& h) {
+  Vec3 gp{0, 0, 0};
+  for (int c = 0; c < 3; ++c)
+    for_faces(cell, face, c, [&](const Int3& f, Real w) { gp[c] += w * (p.at(f) - p.at(grid::shift(f, c, -1))) / h[c]; });
+  return gp;
+}
+
 void Coupler::reduce_cells(Vec local, Vec global) {
   CFD_PETSC(VecSet(global, 0));
   CFD_PETSC(DMLocalToGlobalBegin(cda_, local, ADD_VALUES, global));
@@ -135,13 +150,15 @@ void Coupler::deposit(Real dt) {
   auto& p = dem_.particles();
   const size_t n = p.n_owned();
   c_eff_.assign(n, 0);
+  v_ref_.resize(n);
   h_eff_.assign(heat_ ? n : 0, 0);
+  const bool frozen = cfg_.particles.frozen;
   const gas::Properties& pr = gas_.props();
   CFD_PETSC(VecSet(cl_, 0));
   CFD_PETSC(VecSet(fl_, 0));
   {
     DofArray ca(cda_, cl_, false), fa(fda6_, fl_, false);
-    grid::Array3 eps(g.da(), gas_.eps().l, true), rho(g.da(), gas_.rho().l, true);
+    grid::Array3 eps(g.da(), gas_.eps().l, true), rho(g.da(), gas_.rho().l, true), pg(g.da(), gas_.p().l, true);
     std::unique_ptr<grid::Array3> T, U[3];
     if (gas_.energy()) T = std::make_unique<grid::Array3>(g.da(), gas_.T().l, true);
     for (int c = 0; c < 3; ++c) U[c] = std::make_unique<grid::Array3>(g.fda(), gas_.u(c).l, true);
@@ -162,12 +179,27 @@ void Coupler::deposit(Real dt) {
       const Real slip = std::sqrt(slip2), mu = pr.mu(Tg);
       if (drag_ != DragLaw::None) {
         const Real k = drag_per_solids(drag_, e, r, mu, slip, p.d[i]) * V;
-        const Real ce = effective(k, p.m[i], dt);
+        // A fixed particle does not relax: it takes k (u - 0). A free one takes the exact relaxation over
+        // the step, with its other forces as in the last flow step (the first step: gravity).
+        const Real ce = frozen ? k : effective(k, p.m[i], dt);
+        Vec3 vr = p.v[i];
+        if (!frozen && k > 0) {
+          Vec3 a = cfg_.gravity;
+          if (acc_dt_ > 0)
+            for (int c = 0; c < 3; ++c) a[c] = p.fn[i][c] / (p.m[i] * acc_dt_);
+          if (cfg_.coupling.pressure_force) {
+            const Vec3 gp = grad_p(s.cell, s.face, pg, g.h());
+            for (int c = 0; c < 3; ++c) a[c] -= V * gp[c] / p.m[i];
+          }
+          const Real phi = lag(k * dt / p.m[i], dt);
+          for (int c = 0; c < 3; ++c) vr[c] += a[c] * phi;
+        }
         c_eff_[i] = ce;
+        v_ref_[i] = vr;
         for (int c = 0; c < 3; ++c)
           for_faces(s.cell, s.face, c, [&](const Int3& f, Real w) {
             fa(f, 2 * c) += w * ce;
-            fa(f, 2 * c + 1) += w * ce * p.v[i][c];
+            fa(f, 2 * c + 1) += w * ce * vr[c];
           });
       }
       if (heat_) {
@@ -235,19 +267,20 @@ void Coupler::exchange(Real dt) {
     const Stencil s = stencil(p.x[i]);
     const Real V = particles::sphere_volume(p.d[i]);
     Vec3 F{0, 0, 0};
+    const Vec3 gp = grad_p(s.cell, s.face, pr, h);
     for (int c = 0; c < 3; ++c) {
-      Real u = 0, gp = 0;
-      for_faces(s.cell, s.face, c, [&](const Int3& f, Real w) {
-        u += w * U[c]->at(f);
-        gp += w * (pr.at(f) - pr.at(grid::shift(f, c, -1))) / h[c];
-      });
-      const Real fd = c_eff_[i] * (u - p.v[i][c]);
-      const Real fp = cfg_.coupling.pressure_force ? -V * gp : 0;
+      Real u = 0;
+      for_faces(s.cell, s.face, c, [&](const Int3& f, Real w) { u += w * U[c]->at(f); });
+      const Real fd = c_eff_[i] * (u - v_ref_[i][c]);
+      const Real fp = cfg_.coupling.pressure_force ? -V * gp[c] : 0;
       F[c] = fd + fp;
       loc[c] += dt * fd;
       loc[3 + c] += dt * fp;
     }
-    if (p.coupled()) p.fe[i] = F;
+    if (p.coupled()) {
+      p.fe[i] = F;
+      p.fn[i] = {0, 0, 0};  // the DEM sums the other forces over the coming sub-steps
+    }
     if (heat_) {
       Real Tg = 0;
       for_cells(s.cell, [&](const Int3& c, Real w) { Tg += w * T->at(c); });
@@ -256,6 +289,7 @@ void Coupler::exchange(Real dt) {
       loc[6] += q;
     }
   }
+  acc_dt_ = dt;
   CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, loc, 7, MPI_DOUBLE, MPI_SUM, g.comm()));
   totals_.drag_impulse = {loc[0], loc[1], loc[2]};
   totals_.pressure_impulse = {loc[3], loc[4], loc[5]};

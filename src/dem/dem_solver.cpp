@@ -220,13 +220,20 @@ void DemSolver::build_lists() {
   Vec3 lo;
   Int3 nb;
   Vec3 inv;
+  Vec3 len;
   for (int d = 0; d < 3; ++d) {
     lo[d] = blo[d] - width_;
-    const Real len = bhi[d] - blo[d] + 2 * width_;
-    nb[d] = std::max<Int>(1, static_cast<Int>(len / width_));
-    nb[d] = std::min<Int>(nb[d], 1024);
-    inv[d] = nb[d] / len;
+    len[d] = bhi[d] - blo[d] + 2 * width_;
+    nb[d] = std::max<Int>(1, static_cast<Int>(len[d] / width_));
   }
+  // A few particles in a big box (a settling test) would get far more cells than particles: widen the
+  // cells evenly until there are at most twice as many as particles (and at least 4096 allowed).
+  const double cells = static_cast<double>(nb[0]) * nb[1] * nb[2], limit = std::max(4096.0, 2.0 * all);
+  if (cells > limit) {
+    const double s = std::cbrt(cells / limit);
+    for (int d = 0; d < 3; ++d) nb[d] = std::max<Int>(1, static_cast<Int>(nb[d] / s));
+  }
+  for (int d = 0; d < 3; ++d) inv[d] = nb[d] / len[d];
   auto cell_of = [&](const Vec3& x) {
     Int c[3];
     for (int d = 0; d < 3; ++d) c[d] = std::clamp<Int>(static_cast<Int>((x[d] - lo[d]) * inv[d]), 0, nb[d] - 1);
@@ -386,6 +393,9 @@ void DemSolver::step(Real dt) {
   compute_forces(dt);
   const size_t n = p_.n_owned();
   double disp2 = 0;
+  if (p_.coupled())  // the coupling's estimate of the non-gas forces over the next flow step
+    for (size_t i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c) p_.fn[i][c] += dt * (p_.f[i][c] - p_.fe[i][c]);
   for (size_t i = 0; i < n; ++i) {
     const Real im = 1 / p_.m[i], iI = 10 / (p_.m[i] * p_.d[i] * p_.d[i]);  // solid sphere: I = m d^2 / 10
     for (int c = 0; c < 3; ++c) {

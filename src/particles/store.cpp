@@ -20,7 +20,10 @@ void ParticleStore::add_owned(Id pid, const Vec3& pos, const Vec3& vel, Real dia
     T.push_back(temp);
     cp.push_back(heat_capacity);
   }
-  if (coupled_) fe.push_back({0, 0, 0});
+  if (coupled_) {
+    fe.push_back({0, 0, 0});
+    fn.push_back({0, 0, 0});
+  }
   n_owned_ = id.size();
 }
 
@@ -37,7 +40,10 @@ void ParticleStore::reserve(size_t n) {
     T.reserve(n);
     cp.reserve(n);
   }
-  if (coupled_) fe.reserve(n);
+  if (coupled_) {
+    fe.reserve(n);
+    fn.reserve(n);
+  }
 }
 
 void ParticleStore::resize(size_t n) {
@@ -53,7 +59,10 @@ void ParticleStore::resize(size_t n) {
     T.resize(n);
     cp.resize(n);
   }
-  if (coupled_) fe.resize(n);
+  if (coupled_) {
+    fe.resize(n);
+    fn.resize(n);
+  }
   if (n_owned_ > n) n_owned_ = n;
 }
 
@@ -70,7 +79,10 @@ void ParticleStore::move(size_t src, size_t dst) {
     T[dst] = T[src];
     cp[dst] = cp[src];
   }
-  if (coupled_) fe[dst] = fe[src];
+  if (coupled_) {
+    fe[dst] = fe[src];
+    fn[dst] = fn[src];
+  }
 }
 
 void ParticleStore::permute_owned(const std::vector<std::uint32_t>& order) {
@@ -91,11 +103,12 @@ void ParticleStore::permute_owned(const std::vector<std::uint32_t>& order) {
   apply(T);
   apply(cp);
   apply(fe);
+  apply(fn);
 }
 
 size_t ParticleStore::bytes() const {
   size_t b = id.capacity() * sizeof(Id) + (x.capacity() + v.capacity() + w.capacity() + f.capacity() +
-                                           tq.capacity() + fe.capacity()) * sizeof(Vec3) +
+                                           tq.capacity() + fe.capacity() + fn.capacity()) * sizeof(Vec3) +
              (d.capacity() + m.capacity() + T.capacity() + cp.capacity()) * sizeof(Real);
   return b;
 }

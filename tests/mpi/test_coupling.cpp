@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "cfddem/core/log.hpp"
+#include "dem_helpers.hpp"
 #include "helpers.hpp"
 
 using namespace cfddem;
@@ -56,4 +57,63 @@ TEST(Coupling, VolumeMomentumAndHeatAreExchangedExactly) {
   const double heat_gas = sim.coupler()->gas_heat_loss(dt);
   EXPECT_LT(tot.heat, 0);  // hot particles give heat to the gas
   EXPECT_NEAR(tot.heat, heat_gas, 1e-12 * std::abs(tot.heat));
+}
+
+namespace {
+
+struct Settled {
+  Vec3 v;            // particle velocity at the end
+  double mu, rho_g;  // the gas's viscosity and density
+};
+
+// One glass sphere of 100 um released at rest in a closed box of still air; its velocity after t_end at
+// flow step dt. The cells are 200 d, so that the particle's own wake is spread thin (the unresolved
+// model's regime), and it falls far from the walls.
+Settled settle(double dt, double t_end, const char* drag) {
+  auto cfg = test::make_case(format(R"(
+domain: {size: [0.1, 0.1, 0.4]}
+grid: {cells: [5, 5, 20]}
+gas: {energy: false}
+time: {end: %g, dt: %g}
+particles:
+  groups:
+    - {diameter: 1e-4, density: 2500, insert: random, count: 1, seed: 1,
+       region: {min: [0.0499, 0.0499, 0.3499], max: [0.0501, 0.0501, 0.3501]}}
+  contact: {collision_time: 0.01}
+coupling: {drag: %s}
+)", t_end, dt, drag));
+  app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
+  sim.run();
+  const auto& pr = sim.gas().props();
+  return {test::find(*sim.dem(), 0, PETSC_COMM_WORLD).v, pr.mu(300), pr.density(cfg.initial.pressure, 300)};
+}
+
+// Schiller-Naumann terminal velocity, (rho_p - rho_g) V g = 3 pi mu d v (1 + 0.15 Re^0.687), by bisection.
+double schiller_naumann(double d, double rho_p, double rho_g, double mu, double g) {
+  const double w = (rho_p - rho_g) * M_PI * d * d * d / 6 * g;
+  double lo = 0, hi = 100;
+  for (int it = 0; it < 200; ++it) {
+    const double v = 0.5 * (lo + hi), re = rho_g * v * d / mu;
+    (3 * M_PI * mu * d * v * (1 + 0.15 * std::pow(re, 0.687)) > w ? hi : lo) = v;
+  }
+  return 0.5 * (lo + hi);
+}
+
+}  // namespace
+
+// The terminal velocity of a single particle is Schiller-Naumann's within 2 %, with the Wen-Yu and
+// Gidaspow laws (both reduce to it for an isolated particle), at a flow step of about a fiftieth of the
+// particle's relaxation time and at one of twice it: the drag's exact relaxation (coupler.hpp) lets small
+// particles run at large flow steps without changing their terminal slip.
+TEST(Coupling, SingleParticleSettlesAtSchillerNaumannVelocity) {
+  for (const char* drag : {"wen_yu", "gidaspow"})
+    for (double dt : {1e-3, 0.1}) {
+      const Settled s = settle(dt, 0.6, drag);
+      const double vt = schiller_naumann(1e-4, 2500, s.rho_g, s.mu, 9.81);
+      if (test::rank_of(PETSC_COMM_WORLD) == 0)
+        std::printf("  %s, dt %.0e s: v_z = %.5f m/s, Schiller-Naumann %.5f m/s (%+.3f %%), |v_x|+|v_y| %.1e\n", drag, dt,
+                    s.v[2], -vt, 100 * (-s.v[2] / vt - 1), std::abs(s.v[0]) + std::abs(s.v[1]));
+      EXPECT_NEAR(-s.v[2] / vt, 1.0, 0.02) << drag << " dt " << dt;
+      EXPECT_LT(std::abs(s.v[0]) + std::abs(s.v[1]), 1e-3 * vt);
+    }
 }

@@ -4,15 +4,17 @@
 //               drag coefficient c = beta V / eps_p and the heat conductance hA (Gunn) at its own gas state;
 //               then c on the faces of each velocity component (implicit -K u + f in the gas momentum) and
 //               hA at cell centres (implicit -H T + Q in the gas energy).
-//  exchange(dt) after the gas step: each particle gets F = c (u - v) - V grad p with the new gas velocity
-//               and pressure, held constant over the DEM sub-steps, and its temperature moves towards the
-//               new gas temperature.
+//  exchange(dt) after the gas step: each particle gets F = c_eff (u - v*) - V grad p with the new gas
+//               velocity and pressure, held constant over the DEM sub-steps, and its temperature moves
+//               towards the new gas temperature.
 //
-// Both exchanges use effective coefficients c_eff = m/dt (1 - exp(-c dt/m)) and
-// (hA)_eff = m cp/dt (1 - exp(-hA dt/(m cp))): the exact relaxation of a particle over the step towards a
-// fixed gas state. So a particle never overshoots the gas velocity or temperature, however small it is
+// Both exchanges are the exact relaxation of a particle over the step towards a fixed gas state:
+// c_eff = m/dt (1 - exp(-c dt/m)) and (hA)_eff = m cp/dt (1 - exp(-hA dt/(m cp))). The drag acts against
+// v* = v + a phi (see lag() in coupler.cpp), with a the particle's other forces per mass over the last
+// flow step (gravity, contacts, pressure), so that a particle reaches its true terminal slip a m/c
+// whatever c dt/m is. A particle never overshoots the gas velocity or temperature however small it is
 // (stable at the flow time step), and the gas, implicit in the same coefficients with the same kernel
-// weights, loses exactly what the particles gain, to round-off.
+// weights and v*, loses exactly what the particles gain, to round-off. Fixed particles take c itself.
 #pragma once
 #include <petscdmda.h>
 
@@ -68,6 +70,8 @@ class Coupler {
   DM cda_ = nullptr, fda6_ = nullptr;  // cell deposits (volume, H, Q) and face deposits (K, f per component)
   Vec cl_ = nullptr, cg_ = nullptr, fl_ = nullptr, fg_ = nullptr;
   std::vector<Real> c_eff_, h_eff_;  // per owned particle, from deposit to exchange
+  std::vector<Vec3> v_ref_;          // the velocity the drag acts against, v* = v + a phi (see lag())
+  Real acc_dt_ = 0;                  // time over which ParticleStore::fn has summed (0: nothing yet)
   ExchangeTotals totals_;
 };
 

@@ -57,6 +57,8 @@ class ParticleStore {
   std::vector<Real> T;      // temperature [K] (thermal only)
   std::vector<Real> cp;     // specific heat capacity [J/(kg K)] (thermal only)
   std::vector<Vec3> fe;     // force from the gas, constant over a flow step [N] (coupled only, owned)
+  std::vector<Vec3> fn;     // impulse of all other forces (gravity, contacts, walls) summed over the DEM
+                            // sub-steps since the last exchange with the gas [N s] (coupled only, owned)
 
   // Bytes held per particle slot (capacity-based), for the memory report.
   size_t bytes() const;
