@@ -38,6 +38,7 @@ inline dem::DemParams glass_params(Real e_n, Real beta0, Real mu_f, Vec3 gravity
 
 struct PState {
   Vec3 x, v, w;
+  Real T = 0;  // temperature (thermal stores; else 0)
 };
 
 // The state of particle `id` on every rank (collective; zero if nobody owns it).
@@ -64,6 +65,7 @@ inline std::map<particles::Id, PState> gather_all(const dem::DemSolver& s, MPI_C
     for (int c = 0; c < 3; ++c) mine.push_back(p.x[i][c]);
     for (int c = 0; c < 3; ++c) mine.push_back(p.v[i][c]);
     for (int c = 0; c < 3; ++c) mine.push_back(p.w[i][c]);
+    mine.push_back(p.thermal() ? p.T[i] : 0.0);
   }
   int size, rank;
   MPI_Comm_size(comm, &size);
@@ -75,9 +77,9 @@ inline std::map<particles::Id, PState> gather_all(const dem::DemSolver& s, MPI_C
   std::vector<double> all(rank == 0 ? disp[size] : 0);
   MPI_Gatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), disp.data(), MPI_DOUBLE, 0, comm);
   std::map<particles::Id, PState> out;
-  for (size_t k = 0; k + 10 <= all.size(); k += 10)
+  for (size_t k = 0; k + 11 <= all.size(); k += 11)
     out[static_cast<particles::Id>(all[k])] = {{all[k + 1], all[k + 2], all[k + 3]}, {all[k + 4], all[k + 5], all[k + 6]},
-                                                {all[k + 7], all[k + 8], all[k + 9]}};
+                                                {all[k + 7], all[k + 8], all[k + 9]}, all[k + 10]};
   return out;
 }
 

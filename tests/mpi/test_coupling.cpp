@@ -117,3 +117,131 @@ TEST(Coupling, SingleParticleSettlesAtSchillerNaumannVelocity) {
       EXPECT_LT(std::abs(s.v[0]) + std::abs(s.v[1]), 1e-3 * vt);
     }
 }
+
+namespace {
+
+// Heat in the particles, sum m cp T, and in the gas, sum eps rho cp T V (the model's energy, eq. 3),
+// on every rank, with the particle temperature range. Collective.
+struct Heat {
+  double particles = 0, gas = 0, capacity_p = 0, capacity_g = 0;
+  double T_min = 1e300, T_max = -1e300;
+};
+Heat heat_content(app::Simulation& sim) {
+  const auto& p = sim.dem()->particles();
+  Heat h;
+  for (size_t i = 0; i < p.n_owned(); ++i) {
+    h.particles += p.m[i] * p.cp[i] * p.T[i];
+    h.capacity_p += p.m[i] * p.cp[i];
+    h.T_min = std::min(h.T_min, p.T[i]);
+    h.T_max = std::max(h.T_max, p.T[i]);
+  }
+  const grid::Grid& g = sim.grid();
+  const std::vector<double> eps = test::gather(g, sim.gas().eps()), rho = test::gather(g, sim.gas().rho()),
+                            T = test::gather(g, sim.gas().T());
+  const double cp = sim.gas().props().cfg.cp;
+  for (size_t c = 0; c < T.size(); ++c) {  // rank 0 only
+    h.gas += eps[c] * rho[c] * cp * T[c] * g.cell_volume();
+    h.capacity_g += eps[c] * rho[c] * cp * g.cell_volume();
+    h.T_min = std::min(h.T_min, T[c]);
+    h.T_max = std::max(h.T_max, T[c]);
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &h.particles, 4, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+  MPI_Allreduce(MPI_IN_PLACE, &h.T_min, 1, MPI_DOUBLE, MPI_MIN, PETSC_COMM_WORLD);
+  MPI_Allreduce(MPI_IN_PLACE, &h.T_max, 1, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD);
+  return h;
+}
+
+}  // namespace
+
+// A closed adiabatic box of air at 300 K with 512 hot (400 K) fixed glass spheres of 0.5 mm, 8 in each
+// cell, their heat capacity about the gas's: after 18 system time constants every particle and every cell
+// is at the energy balance's temperature T_eq = (C_g T_g + C_p T_p)/(C_g + C_p) within 0.1 % of the
+// initial difference, and no temperature ever leaves [300 K, 400 K] (a step of 3 % of the particles' time
+// constant). The exchange itself is exact (the test above); the total heat drifts by about 1e-8 of the
+// exchanged heat because the gas expands from the hotter cells and the energy equation is in advective
+// form (m (T' - T)/dt + sum F (T_f - T_P)), which conserves only to the time step's order in m' - m.
+// (The final spread, ~1e-6 K, differs between rank counts: in still gas Gunn's Re^0.2 term turns the
+// round-off velocities, Re ~ 1e-12, into Nusselt differences of 1e-3 of its Re part.)
+TEST(Coupling, ClosedAdiabaticBoxReachesTheEnergyBalance) {
+  auto cfg = test::make_case(R"(
+gravity: [0, 0, 0]
+domain: {size: [0.04, 0.04, 0.04]}
+grid: {cells: [4, 4, 4]}
+initial: {temperature: 300}
+time: {end: 15, dt: 0.05}
+solver: {mass_tol: 1e-13, pressure_rtol: 1e-12}
+particles:
+  frozen: true
+  groups:
+    - {diameter: 5e-4, density: 2500, heat_capacity: 840, temperature: 400, insert: lattice, spacing: 0.005,
+       region: {min: [0.00225, 0.00225, 0.00225], max: [0.04, 0.04, 0.04]}}
+coupling: {drag: gidaspow, heat: gunn}
+)");
+  app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
+  ASSERT_EQ(sim.dem()->stats().count, 512);
+  const Heat h0 = heat_content(sim);
+  const double T_eq = (h0.gas + h0.particles) / (h0.capacity_g + h0.capacity_p);
+  EXPECT_GT(h0.capacity_p, 0.5 * h0.capacity_g);  // the exchange moves both sides
+  EXPECT_LT(h0.capacity_p, 2.0 * h0.capacity_g);
+  double drift = 0, lo = 1e300, hi = -1e300;
+  for (int s = 1; s <= 300; ++s) {
+    sim.run(s * 0.05);
+    const Heat h = heat_content(sim);
+    drift = std::max(drift, std::abs(h.gas + h.particles - h0.gas - h0.particles) / (h0.capacity_p * 100));
+    lo = std::min(lo, h.T_min);
+    hi = std::max(hi, h.T_max);
+  }
+  const Heat h1 = heat_content(sim);
+  const double dev = std::max(h1.T_max - T_eq, T_eq - h1.T_min) / 100;
+  if (test::rank_of(PETSC_COMM_WORLD) == 0)
+    std::printf("  adiabatic box: T_eq %.6f K, final range [%.6f, %.6f] K (max dev %.1e of 100 K), heat drift %.1e, "
+                "range over the run [%.9f, %.9f] K\n", T_eq, h1.T_min, h1.T_max, dev, drift, lo, hi);
+  EXPECT_LT(dev, 1e-3);
+  EXPECT_LT(drift, 1e-6);
+  EXPECT_GE(lo, 300.0);
+  EXPECT_LE(hi, 400.0);
+}
+
+// The coupled hot box (moving particles, drag, pressure force, heat) on all ranks and on rank 0 alone:
+// particle positions, velocities and temperatures and the gas temperature agree to round-off.
+TEST(Coupling, SameRunOnAllRanksAndOnOneAgreesToRoundOff) {
+  const double dt = 1e-4;
+  const int steps = 100;
+  auto cfg = hot_box(dt);
+  cfg.solver.mass_tol = 1e-13;
+  cfg.solver.pressure_rtol = 1e-12;
+  cfg.solver.pressure_atol = 1e-20;
+  std::map<particles::Id, test::PState> all, one;
+  std::vector<double> T_all, T_one;
+  {
+    app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
+    sim.run(steps * dt);
+    all = test::gather_all(*sim.dem(), PETSC_COMM_WORLD);
+    T_all = test::gather(sim.grid(), sim.gas().T());
+  }
+  if (test::rank_of(PETSC_COMM_WORLD) != 0) return;
+  app::Simulation sim(PETSC_COMM_SELF, cfg, test::quiet());
+  sim.run(steps * dt);
+  one = test::gather_all(*sim.dem(), PETSC_COMM_SELF);
+  T_one = test::gather(sim.grid(), sim.gas().T());
+  ASSERT_EQ(all.size(), 300u);
+  ASSERT_EQ(one.size(), 300u);
+  double dx = 0, dv = 0, dTp = 0, dTg = 0, moved = 0;
+  for (auto& [id, a] : all) {
+    const auto& b = one.at(id);
+    for (int c = 0; c < 3; ++c) {
+      dx = std::max(dx, std::abs(a.x[c] - b.x[c]));
+      dv = std::max(dv, std::abs(a.v[c] - b.v[c]));
+    }
+    dTp = std::max(dTp, std::abs(a.T - b.T));
+    moved = std::max(moved, 400 - a.T);
+  }
+  for (size_t c = 0; c < T_all.size(); ++c) dTg = std::max(dTg, std::abs(T_all[c] - T_one[c]));
+  std::printf("  coupled, 1 vs N ranks after %d steps: max |dx| %.1e m, |dv| %.1e m/s, |dT_p| %.1e K, |dT_g| %.1e K "
+              "(particles cooled by up to %.3f K)\n", steps, dx, dv, dTp, dTg, moved);
+  EXPECT_GT(moved, 1e-3);
+  EXPECT_LT(dx, 1e-12);
+  EXPECT_LT(dv, 1e-10);
+  EXPECT_LT(dTp, 1e-9);
+  EXPECT_LT(dTg, 1e-9);
+}
