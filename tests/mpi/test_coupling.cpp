@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "cfddem/core/log.hpp"
+#include "cfddem/diag/monitors.hpp"
 #include "dem_helpers.hpp"
 #include "helpers.hpp"
 
@@ -244,4 +245,54 @@ TEST(Coupling, SameRunOnAllRanksAndOnOneAgreesToRoundOff) {
   EXPECT_LT(dv, 1e-10);
   EXPECT_LT(dTp, 1e-9);
   EXPECT_LT(dTg, 1e-9);
+}
+
+// A fixed random packing of 1 mm spheres (solids fraction 0.3, the densest the random insertion makes)
+// across a column of air with free-slip sides: the pressure drop across the middle of the bed against
+// Ergun's equation at the bed's own layer porosities (Gidaspow's drag is Ergun's below eps = 0.8), from
+// creeping to inertial flow (particle Reynolds number 0.7 to 33).
+TEST(Coupling, FixedRandomBedPressureDropMatchesErgun) {
+  const double d = 1e-3, h = 4e-3;
+  for (double U : {0.01, 0.1, 0.5}) {
+    auto cfg = test::make_case(format(R"(
+gravity: [0, 0, 0]
+domain: {size: [0.024, 0.024, 0.12]}
+grid: {cells: [6, 6, 30]}
+gas: {model: incompressible, energy: false}
+time: {end: 1, dt: 2e-4}
+particles:
+  frozen: true
+  groups:
+    - {diameter: %g, insert: random, solids_fraction: 0.3, seed: 7, region: {min: [0, 0, 0.02], max: [0.024, 0.024, 0.1]}}
+coupling: {drag: gidaspow}
+boundaries:
+  x_min: {slip: free_slip}
+  x_max: {slip: free_slip}
+  y_min: {slip: free_slip}
+  y_max: {slip: free_slip}
+  z_min: {type: inlet, velocity: %g}
+  z_max: {type: outlet}
+)", d, U));
+    app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
+    sim.run(0.02);
+    const auto& pr = sim.gas().props();
+    const double mu = pr.mu(300), rho = pr.density(cfg.initial.pressure, 300);
+    const std::vector<double> p = diag::profile(sim.gas(), "p", 2), eps = diag::profile(sim.gas(), "eps", 2);
+    auto ergun = [&](double e) {
+      const double s = 1 - e;
+      return 150 * s * s * mu * U / (e * e * e * d * d) + 1.75 * s * rho * U * U / (e * e * e * d);
+    };
+    const int ka = 10, kb = 20;  // layer centres at z = 0.042 and 0.082 m, inside the bed (0.02 to 0.1 m)
+    double predicted = 0, e_mean = 0;
+    for (int k = ka; k < kb; ++k) {
+      predicted += h * ergun(0.5 * (eps[k] + eps[k + 1]));
+      e_mean += 0.5 * (eps[k] + eps[k + 1]) / (kb - ka);
+    }
+    const double dp = p[ka] - p[kb];
+    if (test::rank_of(PETSC_COMM_WORLD) == 0)
+      std::printf("  Ergun, random bed, U = %.2f m/s (Re_p %.1f, mean eps %.4f): dp = %.4e Pa, Ergun %.4e Pa (%+.2f %%)\n",
+                  U, rho * U * d / mu, e_mean, dp, predicted, 100 * (dp / predicted - 1));
+    EXPECT_NEAR(dp / predicted, 1.0, 0.05) << "U = " << U;
+    EXPECT_NEAR(e_mean, 0.7, 0.02);
+  }
 }
