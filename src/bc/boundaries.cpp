@@ -27,6 +27,7 @@ void Boundaries::update(Real t) {
     const int d = f / 2;
     const int t1 = (d + 1) % 3, t2 = (d + 2) % 3;
     const Range& r = range_[f];
+    const Real ramp = fc.ramp > 0 ? std::min<Real>(1, t / fc.ramp) : 1;
     for (Int b = r.b0; b < r.b1; ++b) {
       for (Int a = r.a0; a < r.a1; ++a) {
         FaceState s;
@@ -34,8 +35,8 @@ void Boundaries::update(Real t) {
         s.slip = fc.slip;
         s.thermal = fc.thermal;
         s.T = fc.temperature;
-        s.U = fc.velocity;
-        s.G = fc.mass_flux;
+        s.U = ramp * fc.velocity;
+        s.G = fc.mass_flux < 0 ? fc.mass_flux : ramp * fc.mass_flux;
         s.p = fc.pressure;
         const Real xa = g_.centre(t1, a), xb = g_.centre(t2, b);
         for (const config::Patch& p : fc.patches) {

@@ -56,6 +56,9 @@ void declare_face(Section& s, FaceConfig& f) {
       .help("wall temperature (thermal: temperature), inlet gas temperature, or outlet backflow temperature");
   s.real("velocity", f.velocity).def(0).unit("m/s").help("inlet: superficial normal velocity into the domain");
   s.real("mass_flux", f.mass_flux).def(-1).unit("kg/(m^2 s)").help("inlet: superficial mass flux into the domain; < 0: use velocity");
+  s.real("ramp", f.ramp).def(0).ge(0).unit("s")
+      .help("inlet: the face's velocity or mass flux rises linearly from 0 to its value over this time (slow "
+            "fluidization); 0: at once");
   s.real("pressure", f.pressure).def(101325).gt(0).unit("Pa").help("outlet: pressure at the face");
   s.list<Patch>("patches", f.patches, declare_patch, "inlet patches on this face (a nozzle), each timed");
   s.check([&f](const Checker& c) {

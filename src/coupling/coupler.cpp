@@ -72,6 +72,11 @@ Coupler::Coupler(gas::GasSolver& gas, dem::DemSolver& dem, const config::CaseCon
   CFD_PETSC(DMCreateGlobalVector(cda_, &cg_));
   CFD_PETSC(DMCreateLocalVector(fda6_, &fl_));
   CFD_PETSC(DMCreateGlobalVector(fda6_, &fg_));
+  if (cfg.coupling.pressure_force) {
+    CFD_PETSC(DMDACreateCompatibleDMDA(g.fda(), 3, &fda3_));
+    CFD_PETSC(DMCreateLocalVector(fda3_, &gpl_));
+    CFD_PETSC(DMCreateGlobalVector(fda3_, &gpg_));
+  }
   if (drag_ != DragLaw::None) gas.enable_momentum_sources();
   if (heat_) gas.enable_energy_sources();
 }
@@ -81,6 +86,9 @@ Coupler::~Coupler() {
   VecDestroy(&cg_);
   VecDestroy(&fl_);
   VecDestroy(&fg_);
+  VecDestroy(&gpl_);
+  VecDestroy(&gpg_);
+  DMDestroy(&fda3_);
   DMDestroy(&cda_);
   DMDestroy(&fda6_);
 }
@@ -109,12 +117,34 @@ static void for_faces(const AxisWeights* cell, const AxisWeights* face, int c, F
   for_cells(a, f);
 }
 
-// The pressure gradient at a particle: the face differences interpolated like the velocity.
-static Vec3 grad_p(const AxisWeights* cell, const AxisWeights* face, const grid::Array3& p, const Vec3& h) {
+// The pressure gradient at a particle: the face differences (update_grad_p) interpolated like the velocity.
+template <class A>
+static Vec3 grad_p(const AxisWeights* cell, const AxisWeights* face, A& gp_faces) {
   Vec3 gp{0, 0, 0};
-  for (int c = 0; c < 3; ++c)
-    for_faces(cell, face, c, [&](const Int3& f, Real w) { gp[c] += w * (p.at(f) - p.at(grid::shift(f, c, -1))) / h[c]; });
+  for (int c = 0; c < 3; ++c) for_faces(cell, face, c, [&](const Int3& f, Real w) { gp[c] += w * gp_faces(f, c); });
   return gp;
+}
+
+// dp/dx_c on the interior faces of component c, with their ghosts. A particle may sit up to the DEM's skin
+// outside its rank's box, so its faces reach two cells past the box: a face difference taken there would
+// need a third ghost layer of the pressure, which the grid does not have.
+void Coupler::update_grad_p() {
+  const grid::Grid& g = gas_.grid();
+  grid::Array3 pr(g.da(), gas_.p().l, true);
+  {
+    DofArray a(fda3_, gpg_, false);
+    PetscInt xs, ys, zs, xm, ym, zm;
+    CFD_PETSC(DMDAGetCorners(g.fda(), &xs, &ys, &zs, &xm, &ym, &zm));
+    grid::for_box(grid::IndexBox{{xs, ys, zs}, {xs + xm, ys + ym, zs + zm}}, [&](const Int3& x) {
+      for (int c = 0; c < 3; ++c) {
+        const bool interior = x[c] > 0 && x[c] < g.cells()[c] && x[(c + 1) % 3] < g.cells()[(c + 1) % 3] &&
+                              x[(c + 2) % 3] < g.cells()[(c + 2) % 3];
+        a(x, c) = interior ? (pr.at(x) - pr.at(grid::shift(x, c, -1))) / g.h()[c] : 0;
+      }
+    });
+  }
+  CFD_PETSC(DMGlobalToLocalBegin(fda3_, gpg_, INSERT_VALUES, gpl_));
+  CFD_PETSC(DMGlobalToLocalEnd(fda3_, gpg_, INSERT_VALUES, gpl_));
 }
 
 void Coupler::reduce_cells(Vec local, Vec global) {
@@ -153,12 +183,16 @@ void Coupler::deposit(Real dt) {
   v_ref_.resize(n);
   h_eff_.assign(heat_ ? n : 0, 0);
   const bool frozen = cfg_.particles.frozen;
+  const bool with_gp = cfg_.coupling.pressure_force && !frozen && drag_ != DragLaw::None;
+  if (with_gp) update_grad_p();
   const gas::Properties& pr = gas_.props();
   CFD_PETSC(VecSet(cl_, 0));
   CFD_PETSC(VecSet(fl_, 0));
   {
     DofArray ca(cda_, cl_, false), fa(fda6_, fl_, false);
-    grid::Array3 eps(g.da(), gas_.eps().l, true), rho(g.da(), gas_.rho().l, true), pg(g.da(), gas_.p().l, true);
+    grid::Array3 eps(g.da(), gas_.eps().l, true), rho(g.da(), gas_.rho().l, true);
+    std::unique_ptr<DofArray> gpf;
+    if (with_gp) gpf = std::make_unique<DofArray>(fda3_, gpl_, true);
     std::unique_ptr<grid::Array3> T, U[3];
     if (gas_.energy()) T = std::make_unique<grid::Array3>(g.da(), gas_.T().l, true);
     for (int c = 0; c < 3; ++c) U[c] = std::make_unique<grid::Array3>(g.fda(), gas_.u(c).l, true);
@@ -187,8 +221,8 @@ void Coupler::deposit(Real dt) {
           Vec3 a = cfg_.gravity;
           if (acc_dt_ > 0)
             for (int c = 0; c < 3; ++c) a[c] = p.fn[i][c] / (p.m[i] * acc_dt_);
-          if (cfg_.coupling.pressure_force) {
-            const Vec3 gp = grad_p(s.cell, s.face, pg, g.h());
+          if (gpf) {
+            const Vec3 gp = grad_p(s.cell, s.face, *gpf);
             for (int c = 0; c < 3; ++c) a[c] -= V * gp[c] / p.m[i];
           }
           const Real phi = lag(k * dt / p.m[i], dt);
@@ -257,22 +291,24 @@ void Coupler::exchange(Real dt) {
   const size_t n = p.n_owned();
   if (c_eff_.size() != n) throw Error("Coupler::exchange without deposit");
   totals_ = ExchangeTotals{};
-  grid::Array3 pr(g.da(), gas_.p().l, true);
+  const bool with_gp = cfg_.coupling.pressure_force && p.coupled();
+  if (with_gp) update_grad_p();
+  std::unique_ptr<DofArray> gpf;
+  if (with_gp) gpf = std::make_unique<DofArray>(fda3_, gpl_, true);
   std::unique_ptr<grid::Array3> T, U[3];
   if (heat_) T = std::make_unique<grid::Array3>(g.da(), gas_.T().l, true);
   for (int c = 0; c < 3; ++c) U[c] = std::make_unique<grid::Array3>(g.fda(), gas_.u(c).l, true);
-  const Vec3& h = g.h();
   double loc[7] = {0, 0, 0, 0, 0, 0, 0};
   for (size_t i = 0; i < n; ++i) {
     const Stencil s = stencil(p.x[i]);
     const Real V = particles::sphere_volume(p.d[i]);
     Vec3 F{0, 0, 0};
-    const Vec3 gp = grad_p(s.cell, s.face, pr, h);
+    const Vec3 gp = gpf ? grad_p(s.cell, s.face, *gpf) : Vec3{0, 0, 0};
     for (int c = 0; c < 3; ++c) {
       Real u = 0;
       for_faces(s.cell, s.face, c, [&](const Int3& f, Real w) { u += w * U[c]->at(f); });
       const Real fd = c_eff_[i] * (u - v_ref_[i][c]);
-      const Real fp = cfg_.coupling.pressure_force ? -V * gp[c] : 0;
+      const Real fp = -V * gp[c];
       F[c] = fd + fp;
       loc[c] += dt * fd;
       loc[3 + c] += dt * fp;

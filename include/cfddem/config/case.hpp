@@ -97,6 +97,7 @@ struct FaceConfig {
   Real temperature = 300;  // wall or inlet temperature; backflow temperature at outlets [K]
   Real velocity = 0;       // inlet: superficial normal velocity into the domain [m/s]
   Real mass_flux = -1;     // inlet: superficial mass flux [kg/(m^2 s)], < 0: use velocity
+  Real ramp = 0;           // inlet: velocity or mass flux rise linearly from 0 over this time [s]; 0: at once
   Real pressure = 101325;  // outlet pressure [Pa]
   std::vector<Patch> patches;
 };

@@ -60,6 +60,7 @@ class Coupler {
   };
   Stencil stencil(const Vec3& x) const;
   void reduce_cells(Vec local, Vec global);
+  void update_grad_p();
 
   gas::GasSolver& gas_;
   dem::DemSolver& dem_;
@@ -69,6 +70,8 @@ class Coupler {
   bool heat_;
   DM cda_ = nullptr, fda6_ = nullptr;  // cell deposits (volume, H, Q) and face deposits (K, f per component)
   Vec cl_ = nullptr, cg_ = nullptr, fl_ = nullptr, fg_ = nullptr;
+  DM fda3_ = nullptr;                  // face pressure gradient, 3 components (pressure_force only)
+  Vec gpl_ = nullptr, gpg_ = nullptr;
   std::vector<Real> c_eff_, h_eff_;  // per owned particle, from deposit to exchange
   std::vector<Vec3> v_ref_;          // the velocity the drag acts against, v* = v + a phi (see lag())
   Real acc_dt_ = 0;                  // time over which ParticleStore::fn has summed (0: nothing yet)
