@@ -1,6 +1,7 @@
 #include "cfddem/app/simulation.hpp"
 
 #include <cmath>
+#include <cstddef>
 
 #include "cfddem/core/log.hpp"
 #include "cfddem/dem/insertion.hpp"
@@ -135,6 +136,7 @@ void Simulation::write_checkpoint() {
 RunSummary Simulation::run(Real t_stop) {
   const Real t_end = t_stop > 0 ? std::min(t_stop, cfg_.time.end) : cfg_.time.end;
   const double w0 = wall_time();
+  const double halo0 = dem_ ? dem_->halo_seconds() : 0, rebuild0 = dem_ ? dem_->rebuild_seconds() : 0;
   RunSummary sum;
   int size = 1;
   MPI_Comm_size(comm_, &size);
@@ -158,6 +160,7 @@ RunSummary Simulation::run(Real t_stop) {
   if (snap_ && step_ == 0) snap_->write(t_, step_);
   double last_progress = w0;
   const char* last_limit = "";
+  long long last_nsub = 0;
   Real dt = 0;
   const Real eps_t = 1e-12 * std::max<Real>(1, t_end);
   while (t_ < t_end - eps_t) {
@@ -174,19 +177,37 @@ RunSummary Simulation::run(Real t_stop) {
     if (dt < cfg_.time.dt_min)
       throw BreakdownError(format("time step %.3e s (%s limit) fell below time.dt_min = %.3e s at step %d, t = %.6e s",
                                   dt, lim.limit, cfg_.time.dt_min, static_cast<int>(step_), t_));
-    if (opt_.progress && std::string(lim.limit) != last_limit) {
-      log0(comm_, format("  dt = %.4e s (%s limit) from step %d\n", lim.dt, lim.limit, static_cast<int>(step_)));
+    // DEM sub-steps: as many equal steps as its own limit (the collision time) needs to cover the flow step.
+    const bool moving = dem_ && !cfg_.particles.frozen;
+    auto substeps = [&](Real h) { return std::max(1LL, static_cast<long long>(std::ceil(h / dem_dt_ * (1 - 1e-12)))); };
+    const long long nsub = moving ? substeps(dt) : 0;
+    // reported when the flow step's limit or the sub-step count of a full step changes (not for the short
+    // steps that land on output times)
+    const long long nsub_full = moving ? substeps(lim.dt) : 0;
+    if (opt_.progress && (std::string(lim.limit) != last_limit || nsub_full != last_nsub)) {
+      std::string sub;
+      if (moving)
+        sub = format("; DEM %lld sub-steps of %.4e s (limit %.4e s from the collision time)", nsub_full,
+                     lim.dt / nsub_full, dem_dt_);
+      log0(comm_, format("  dt = %.4e s (%s limit) from step %d%s\n", lim.dt, lim.limit, static_cast<int>(step_), sub.c_str()));
       last_limit = lim.limit;
+      last_nsub = nsub_full;
     }
+    double tw = wall_time();
+    auto lap = [&tw](double& acc) {
+      const double now = wall_time();
+      acc += now - tw;
+      tw = now;
+    };
     if (coupler_) coupler_->deposit(dt);
+    lap(sum.deposit_seconds);
     gas::StepInfo info = gas_->step(t_, dt);
+    lap(sum.gas_seconds);
     if (coupler_) coupler_->exchange(dt);
-    if (dem_ && !cfg_.particles.frozen) {
-      // DEM sub-steps: as many equal steps as its own limit needs to cover the flow step.
-      const long long nsub = std::max(1LL, static_cast<long long>(std::ceil(dt / dem_dt_ * (1 - 1e-12))));
-      for (long long k = 0; k < nsub; ++k) dem_->step(dt / nsub);
-      sum.dem_steps += nsub;
-    }
+    lap(sum.exchange_seconds);
+    for (long long k = 0; k < nsub; ++k) dem_->step(dt / nsub);
+    sum.dem_steps += nsub;
+    lap(sum.dem_seconds);
     t_ += dt;
     ++step_;
     ++sum.steps;
@@ -220,11 +241,22 @@ RunSummary Simulation::run(Real t_stop) {
   if (snap_ && dem_ && checkpoint_step_ != step_) write_checkpoint();  // unless the last output just wrote it
   sum.t = t_;
   sum.wall_seconds = wall_time() - w0;
+  if (dem_) {
+    sum.halo_seconds = dem_->halo_seconds() - halo0;
+    sum.rebuild_seconds = dem_->rebuild_seconds() - rebuild0;
+  }
+  static_assert(offsetof(RunSummary, rebuild_seconds) - offsetof(RunSummary, deposit_seconds) == 5 * sizeof(double));
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &sum.deposit_seconds, 6, MPI_DOUBLE, MPI_MAX, comm_));
   if (opt_.progress) {
     log0(comm_, format("done: t = %.6e s in %d steps, %.2f s wall (%.3e s per cell-step); max mass residual %.2e\n",
                        t_, static_cast<int>(sum.steps), sum.wall_seconds,
                        sum.wall_seconds / std::max<double>(1, static_cast<double>(sum.steps) * grid_->global_cells()),
                        sum.max_mass_residual));
+    if (dem_)
+      log0(comm_, format("  wall time by phase (largest over ranks): deposit %.2f s, gas %.2f s, exchange %.2f s, "
+                         "DEM %.2f s (%lld sub-steps; halo updates %.2f s, rebuilds and migration %.2f s)\n",
+                         sum.deposit_seconds, sum.gas_seconds, sum.exchange_seconds, sum.dem_seconds, sum.dem_steps,
+                         sum.halo_seconds, sum.rebuild_seconds));
     if (snap_) log0(comm_, "  results: " + cfg_.output.directory + "/fields.xdmf (open in ParaView), " +
                                cfg_.output.directory + "/monitors.csv\n");
   }

@@ -407,12 +407,15 @@ void DemSolver::step(Real dt) {
     for (int c = 0; c < 3; ++c) s += (p_.x[i][c] - x_build_[i][c]) * (p_.x[i][c] - x_build_[i][c]);
     disp2 = std::max(disp2, s);
   }
+  const double t0 = wall_time();
   CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &disp2, 1, MPI_DOUBLE, MPI_MAX, dec_.comm()));
   // Two particles approaching each other close the gap by at most twice the largest displacement.
   if (!std::isfinite(disp2) || 4 * disp2 > skin_ * skin_) {
     rebuild();
+    rebuild_seconds_ += wall_time() - t0;
   } else {
     halo_.gather(p_);  // ghosts at the new positions: statistics and the next step see a consistent state
+    halo_seconds_ += wall_time() - t0;
   }
 }
 

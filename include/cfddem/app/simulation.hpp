@@ -16,6 +16,10 @@ struct RunSummary {
   Int ksp_its = 0;
   Real max_mass_residual = 0;
   long long dem_steps = 0;
+  // Wall time by phase, the largest over ranks [s]: particle sources to the grid, gas step, gas state to
+  // the particles, DEM sub-steps (of which: halo updates between rebuilds, and rebuilds with migration).
+  double deposit_seconds = 0, gas_seconds = 0, exchange_seconds = 0, dem_seconds = 0, halo_seconds = 0,
+         rebuild_seconds = 0;
 };
 
 struct RunOptions {

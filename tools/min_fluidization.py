@@ -1,0 +1,142 @@
+#!/usr/bin/python3
+"""Minimum fluidization from a velocity-ramp run (cases/minimum_fluidization).
+
+Reads the case (YAML), monitors.csv (the pressure drop between two planes), the eps profiles and the
+particle checkpoint, and reports:
+  - the plateau of the bed pressure drop against the bed's buoyant weight per area, V_p (rho_p - rho_g) g / A
+    (the gas column's own hydrostatic rho_g g L is taken off the measured drop);
+  - u_mf where the fixed-bed branch (a fit dp = a U + b U^2) meets the plateau, against Wen & Yu (1966),
+    Re_mf = sqrt(33.7^2 + 0.0408 Ar) - 33.7, and against Ergun's equation at the bed's own porosity;
+  - optionally a plot of dp / weight against U.
+Exit status 1 when the plateau is off the weight by more than --plateau-tol (default 3 %).
+
+Usage: tools/min_fluidization.py OUTDIR CASE.yaml [--plot fig.png] [--plateau-tol 0.03]
+"""
+import argparse
+import csv
+import math
+import os
+import sys
+
+import h5py
+import numpy as np
+import yaml
+
+
+def read_csv(path):
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+def wen_yu_umf(d, rho_p, rho_g, mu, g):
+    ar = rho_g * (rho_p - rho_g) * g * d**3 / mu**2
+    re = math.sqrt(33.7**2 + 0.0408 * ar) - 33.7
+    return re * mu / (rho_g * d), ar
+
+
+def ergun_umf(d, rho_p, rho_g, mu, g, eps):
+    """Ergun's fixed-bed drop equal to the bed weight: 1.75/eps^3 Re^2 + 150 (1-eps)/eps^3 Re = Ar."""
+    ar = rho_g * (rho_p - rho_g) * g * d**3 / mu**2
+    a, b = 1.75 / eps**3, 150 * (1 - eps) / eps**3
+    re = (-b + math.sqrt(b * b + 4 * a * ar)) / (2 * a)
+    return re * mu / (rho_g * d)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("outdir")
+    ap.add_argument("case")
+    ap.add_argument("--plot", help="write dp/weight against U to this PNG")
+    ap.add_argument("--plateau-tol", type=float, default=0.03)
+    ap.add_argument("--settle", type=float, default=0.25, help="ignore t below this (the bed settles) [s]")
+    args = ap.parse_args()
+
+    case = yaml.safe_load(open(args.case))
+    gas = case.get("gas", {})
+    if gas.get("model") != "incompressible":
+        sys.exit("min_fluidization.py: the case must use gas.model: incompressible (constant rho_g)")
+    rho_g = float(gas.get("density", 1.2))
+    mu = float(gas.get("viscosity", {}).get("value", 1.8e-5))
+    g = -float(case["gravity"][2])
+    inlet = case["boundaries"]["z_min"]
+    u_max, ramp = float(inlet["velocity"]), float(inlet["ramp"])
+    (group,) = case["particles"]["groups"]
+    rho_p, d = float(group["density"]), float(group["diameter"])
+    size = case["domain"]["size"]
+    area = float(size[0]) * float(size[1])
+    (drop,) = case["output"]["pressure_drops"]
+    L = abs(float(drop["b"]) - float(drop["a"]))
+    name = drop["name"] + "_Pa"
+
+    with h5py.File(os.path.join(args.outdir, "checkpoint.h5"), "r") as f:
+        mass = np.array(f["particles/mass"]).ravel()
+        z = np.array(f["particles/position"])[:, 2]
+    vp = mass.sum() / rho_p
+    weight = vp * (rho_p - rho_g) * g / area
+
+    mon = read_csv(os.path.join(args.outdir, "monitors.csv"))
+    t = mon["time_s"]
+    U = u_max * np.minimum(1, t / ramp)
+    dp = mon[name] - rho_g * g * L
+    keep = t >= args.settle
+    t, U, dp = t[keep], U[keep], dp[keep]
+
+    # plateau: the upper third of the velocities reached
+    top = U >= U.max() * 2 / 3
+    plateau = float(np.median(dp[top]))
+    # fixed-bed branch: dp below 60 % of the weight
+    fixed = dp < 0.6 * weight
+    if fixed.sum() < 5:
+        sys.exit("min_fluidization.py: too few fixed-bed points; lower --settle or slow the ramp")
+    A = np.vstack([U[fixed], U[fixed] ** 2]).T
+    (a, b), *_ = np.linalg.lstsq(A, dp[fixed], rcond=None)
+    u_mf = (-a + math.sqrt(a * a + 4 * b * plateau)) / (2 * b) if b > 0 else plateau / a
+
+    # bed porosity near u_mf from the eps profile: layers below the bed surface
+    prof = read_csv(os.path.join(args.outdir, "profile_eps_z.csv"))
+    t_mf = u_mf / u_max * ramp
+    times = np.unique(prof["time_s"])
+    tt = times[np.argmin(abs(times - t_mf))]
+    sel = prof["time_s"] == tt
+    zs, es = prof["position_m"][sel], prof["eps"][sel]
+    dz = zs[1] - zs[0]
+    # the bed: solids volume over the layers fully below the surface (eps < 0.6), skipping the bottom layer
+    inside = (es < 0.6) & (zs > zs[0])
+    eps_bed = float(np.mean(es[inside])) if inside.any() else float("nan")
+    u_wy, ar = wen_yu_umf(d, rho_p, rho_g, mu, g)
+    u_er = ergun_umf(d, rho_p, rho_g, mu, g, eps_bed)
+
+    print(f"particles {mass.size}, bed weight per area {weight:.2f} Pa (buoyant), top of bed {z.max()*1e3:.1f} mm")
+    print(f"plateau dp {plateau:.2f} Pa = {plateau / weight:.4f} x weight ({100 * (plateau / weight - 1):+.2f} %)")
+    print(f"u_mf {u_mf:.4f} m/s (t = {t_mf:.3f} s); Wen-Yu {u_wy:.4f} m/s (Ar {ar:.0f}): ratio {u_mf / u_wy:.3f}; "
+          f"Ergun at the bed's eps {eps_bed:.4f}: {u_er:.4f} m/s, ratio {u_mf / u_er:.3f}")
+    print(f"fixed-bed fit dp = {a:.1f} U + {b:.1f} U^2 over {fixed.sum()} points")
+
+    if args.plot:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(6, 4))
+        ax.plot(U, dp / weight, ".", ms=2, label="cfddem")
+        uu = np.linspace(0, u_mf, 50)
+        ax.plot(uu, (a * uu + b * uu**2) / weight, "-", label="fixed-bed fit")
+        ax.axhline(1, color="k", lw=0.8, label="bed weight")
+        ax.axvline(u_wy, color="C3", ls="--", label=f"Wen-Yu u_mf {u_wy:.3f} m/s")
+        ax.axvline(u_mf, color="C2", ls=":", label=f"measured u_mf {u_mf:.3f} m/s")
+        ax.set_xlabel("superficial gas velocity U [m/s]")
+        ax.set_ylabel("bed pressure drop / weight per area")
+        ax.set_ylim(0, 1.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(args.plot, dpi=150)
+        print(f"wrote {args.plot}")
+
+    if abs(plateau / weight - 1) > args.plateau_tol:
+        print(f"FAIL: plateau off the weight by more than {100 * args.plateau_tol:.1f} %")
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,121 @@
+#!/usr/bin/python3
+"""Work-precision diagram of the packed-bed heating case: error against wall time over resolutions.
+
+Runs cases/packed_bed_heating at several axial resolutions, refining the grid and the time step together
+(dt proportional to the cell height, so the Courant number stays fixed), checks each run against the
+analytical solution with tools/packed_bed.py and writes
+  - a table (markdown, on stdout and in OUT/work_precision.md) and OUT/work_precision.csv: cells, dz, dt,
+    wall time, steps, max |dT*| of the fluid and the particles at t >= --from,
+  - OUT/work_precision.png: error against wall time (log-log), and error against dz with the observed order,
+  - the observed convergence order between successive levels.
+Cells cannot be finer than a particle (3.95 mm): the finest level is 200 cells of 5 mm.
+
+Usage: tools/work_precision.py [--np 2] [--levels 25,50,100,200] [--from 2] [--out build/work_precision]
+"""
+import argparse
+import math
+import os
+import re
+import subprocess
+import sys
+import time
+
+import yaml
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+
+def run_level(nz, args, base):
+    case = yaml.safe_load(open(os.path.join(ROOT, "cases/packed_bed_heating/case.yaml")))
+    nx, ny, nz0 = case["grid"]["cells"]
+    dt0 = float(case["time"]["dt_max"])
+    case["grid"]["cells"] = [nx, ny, nz]
+    case["time"]["dt_max"] = dt0 * nz0 / nz
+    d = os.path.join(args.out, f"nz{nz}")
+    os.makedirs(d, exist_ok=True)
+    case["output"]["directory"] = os.path.join(d, "out")
+    case["output"]["progress_seconds"] = 1e9
+    path = os.path.join(d, "case.yaml")
+    with open(path, "w") as f:
+        yaml.safe_dump(case, f, sort_keys=False)
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+               OMPI_MCA_btl_vader_single_copy_mechanism="none")
+    cmd = ["mpirun", "-np", str(args.np), "--oversubscribe", args.cfddem, path]
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    wall = time.perf_counter() - t0
+    if r.returncode != 0:
+        sys.exit(f"work_precision.py: {' '.join(cmd)} failed:\n{r.stdout}\n{r.stderr}")
+    m = re.search(r"done: t = \S+ s in (\d+) steps, ([\d.]+) s wall", r.stdout)
+    steps, loop_wall = int(m.group(1)), float(m.group(2))
+    chk = subprocess.run([sys.executable, os.path.join(HERE, "packed_bed.py"), case["output"]["directory"],
+                          "--from", str(args.t_from)], capture_output=True, text=True)
+    m = re.search(r"fluid ([\d.]+), particles ([\d.]+)\s*$", chk.stdout.strip())
+    if not m:
+        sys.exit(f"work_precision.py: packed_bed.py gave no errors:\n{chk.stdout}\n{chk.stderr}")
+    return dict(nz=nz, dz=1.0 / nz, dt=case["time"]["dt_max"], steps=steps, wall=wall, loop_wall=loop_wall,
+                fluid=float(m.group(1)), particles=float(m.group(2)))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--np", type=int, default=2)
+    ap.add_argument("--levels", default="25,50,100,200")
+    ap.add_argument("--from", dest="t_from", type=float, default=2.0,
+                    help="errors over t >= this (the inlet front is a jump the grid smears at first)")
+    ap.add_argument("--out", default=os.path.join(ROOT, "build/work_precision"))
+    ap.add_argument("--cfddem", default=os.path.join(ROOT, "build/cfddem"))
+    args = ap.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    rows = []
+    for nz in [int(v) for v in args.levels.split(",")]:
+        r = run_level(nz, args, None)
+        print(f"  nz {nz}: {r['wall']:.1f} s, fluid {r['fluid']:.4f}, particles {r['particles']:.4f}", flush=True)
+        rows.append(r)
+    lines = [f"| cells along the bed | dz [mm] | dt [s] | steps | wall [s] (np {args.np}) | max dT* fluid | "
+             f"max dT* particles | order (fluid) |", "|---|---|---|---|---|---|---|---|"]
+    for i, r in enumerate(rows):
+        order = ""
+        if i > 0:
+            order = f"{math.log(rows[i - 1]['fluid'] / r['fluid']) / math.log(rows[i - 1]['dz'] / r['dz']):.2f}"
+        lines.append(f"| {r['nz']} | {1e3 * r['dz']:.1f} | {r['dt']:.4g} | {r['steps']} | {r['wall']:.1f} | "
+                     f"{r['fluid']:.4f} | {r['particles']:.4f} | {order} |")
+    table = "\n".join(lines)
+    print(table)
+    with open(os.path.join(args.out, "work_precision.md"), "w") as f:
+        f.write(f"errors over t >= {args.t_from:g} s against the analytical solution\n\n" + table + "\n")
+    with open(os.path.join(args.out, "work_precision.csv"), "w") as f:
+        f.write("nz,dz_m,dt_s,steps,wall_s,fluid_max_dT,particles_max_dT\n")
+        for r in rows:
+            f.write(f"{r['nz']},{r['dz']},{r['dt']},{r['steps']},{r['wall']:.3f},{r['fluid']},{r['particles']}\n")
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    w = [r["wall"] for r in rows]
+    for key, mk in (("fluid", "o-"), ("particles", "s--")):
+        e = [r[key] for r in rows]
+        a1.loglog(w, e, mk, label=key)
+        a2.loglog([1e3 * r["dz"] for r in rows], e, mk, label=key)
+        for r in rows:
+            a1.annotate(f"{r['nz']}", (r["wall"], r[key]), fontsize=7)
+    dz = [1e3 * r["dz"] for r in rows]
+    e0 = rows[-1]["fluid"]
+    a2.loglog(dz, [e0 * (x / dz[-1]) ** 1 for x in dz], "k:", lw=0.8, label="order 1")
+    a2.loglog(dz, [e0 * (x / dz[-1]) ** 2 for x in dz], "k-.", lw=0.8, label="order 2")
+    a1.set_xlabel(f"wall time [s] ({args.np} ranks)")
+    a1.set_ylabel(f"max |dT*|, t >= {args.t_from:g} s")
+    a1.set_title("work-precision (labels: cells along the bed)")
+    a2.set_xlabel("cell height dz [mm] (dt proportional)")
+    a2.set_title("convergence")
+    for a in (a1, a2):
+        a.grid(True, which="both", lw=0.3)
+        a.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(args.out, "work_precision.png"), dpi=130)
+    print(f"wrote {args.out}/work_precision.{{md,csv,png}}")
+
+
+if __name__ == "__main__":
+    main()
