@@ -10,7 +10,8 @@ particle temperature averaged over the particles of each cell layer, along the b
 T*(x, y) uses h from Gunn's correlation at the bed's mean porosity and Re = rho U0 d / mu (what the
 simulation uses in the uniform bed), x = h a z / (rho Cp U0), y = B (t - z/u), a = 6 eps_p / d.
 Prints max |T* - T*_analytic| and max |Tp* - Tp*_analytic| over the bed (cell layers whose centres lie
-inside it) at each time and overall; exit status 1 if --max is given and exceeded.
+inside it) at each time and overall; exit status 1 if --max is given and exceeded. The plot (like the
+paper's Fig. 1) adds the 1-D discretised model with axial conduction and dispersion (dispersion_model).
 """
 import argparse
 import glob
@@ -38,6 +39,48 @@ def tp_star(x, y):
     if y < 0:
         return 0.0
     return 1.0 - t_star(y, x)
+
+
+def dispersion_model(times, z_out, eps, h, a, rho, cp, k, rho_p, cp_p, u0, d, bed, n=1000):
+    """The 1-D discretised model of the paper's Fig. 1: eq. 7 plus axial conduction and dispersion in the
+    fluid, eps rho cp (dT/dt + u dT/dz) = d/dz(k_ax dT/dz) - h a (T - Tp), with k_ax = eps k + 0.5 rho cp U0 d
+    (axial Peclet number U0 d / D_ax = 2, Wakao & Kaguei 1982), a Danckwerts inlet (T* = 1 entering) and a
+    zero-gradient exit; central differences on n cells, integrated with BDF. Returns T*, Tp* at z_out for
+    each time."""
+    from scipy.integrate import solve_ivp
+    from scipy.sparse import diags, bmat, identity
+
+    dz = bed / n
+    u = u0 / eps
+    k_ax = eps * k + 0.5 * rho * cp * u0 * d
+    al = k_ax / (eps * rho * cp)
+    g_f = h * a / (eps * rho * cp)
+    g_p = h * a / ((1 - eps) * rho_p * cp_p)
+    # fluid operator: advection (central) + diffusion; inlet: flux u T_in enters, a ghost from the Danckwerts condition
+    lo = np.full(n - 1, al / dz**2 + u / (2 * dz))
+    up = np.full(n - 1, al / dz**2 - u / (2 * dz))
+    di = np.full(n, -2 * al / dz**2)
+    # exit: zero gradient (ghost = last cell)
+    di[-1] += al / dz**2 - u / (2 * dz)
+    # inlet (Danckwerts): the total flux is the entering one, u T_in = u (T_g + T_0)/2 - al (T_0 - T_g)/dz,
+    # so the ghost is T_g = (u T_in + (al/dz - u/2) T_0) / (al/dz + u/2)
+    w_g = al / dz**2 + u / (2 * dz)   # weight of the ghost in cell 0's equation
+    den = al / dz + u / 2
+    di[0] += w_g * (al / dz - u / 2) / den
+    src = np.zeros(n)
+    src[0] = w_g * u / den * 1.0       # T_in* = 1
+    A = diags([lo, di, up], [-1, 0, 1], format="csr")
+    J = bmat([[A - g_f * identity(n), g_f * identity(n)], [g_p * identity(n), -g_p * identity(n)]], format="csr")
+    rhs = np.concatenate([src, np.zeros(n)])
+    sol = solve_ivp(lambda t, y: J @ y + rhs, (0, max(times)), np.zeros(2 * n), method="BDF", jac=J,
+                    t_eval=sorted(times), rtol=1e-8, atol=1e-10)
+    if not sol.success or len(sol.t) != len(times):
+        sys.exit(f"packed_bed.py: the 1-D dispersion model did not integrate: {sol.message}")
+    zc = (np.arange(n) + 0.5) * dz
+    out = {}
+    for i, t in enumerate(sorted(times)):  # keyed by the times asked for (sol.t carries round-off)
+        out[round(float(t), 6)] = (np.interp(z_out, zc, sol.y[:n, i]), np.interp(z_out, zc, sol.y[n:, i]))
+    return out, k_ax
 
 
 def gunn_nu(eps, re, pr):
@@ -127,6 +170,11 @@ def main():
             for r in rows:
                 f.write(",".join(f"{v:.6g}" for v in r) + "\n")
     if a.plot:
+        t_list = [c[0] for c in curves]
+        model, k_ax = dispersion_model(t_list, curves[0][1], eps_bed, h, area, a.rho, a.cp, a.k, a.rho_p, a.cp_p,
+                                       a.u0, a.d, a.bed)
+        dev = max(float(np.max(np.abs(model[round(t, 6)][0] - an))) for t, z, tg, tp, an, anp in curves)
+        print(f"1-D model with conduction and dispersion (k_ax = {k_ax:.1f} W/mK): max |T* - analytical| {dev:.4f}")
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
@@ -136,7 +184,9 @@ def main():
             ax.plot(z, an, "k:", lw=1)
             ax.plot(z, tp, "--", color=l.get_color(), lw=1)
             ax.plot(z, anp, "k-.", lw=0.7)
+            ax.plot(z, model[round(t, 6)][0], "-", color="0.6", lw=0.8)
         ax.plot([], [], "k:", label="analytical, fluid (eq. 7)")
+        ax.plot([], [], "-", color="0.6", label="1-D model, conduction + dispersion")
         ax.plot([], [], "k-.", label="analytical, particles")
         ax.plot([], [], "k--", label="particles (simulation)")
         ax.set_xlabel("z [m]")
