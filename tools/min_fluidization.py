@@ -3,7 +3,7 @@
 
 Reads the case (YAML), monitors.csv (the pressure drop between two planes), the eps profiles and the
 particle checkpoint, and reports:
-  - the plateau of the bed pressure drop against the bed's buoyant weight per area, V_p (rho_p - rho_g) g / A
+  - the plateau (time average over the hold at the top velocity) of the bed pressure drop against the bed's buoyant weight per area, V_p (rho_p - rho_g) g / A
     (the gas column's own hydrostatic rho_g g L is taken off the measured drop);
   - u_mf where the fixed-bed branch (a fit dp = a U + b U^2) meets the plateau, against Wen & Yu (1966),
     Re_mf = sqrt(33.7^2 + 0.0408 Ar) - 33.7, and against Ergun's equation at the bed's own porosity;
@@ -50,6 +50,7 @@ def main():
     ap.add_argument("--plot", help="write dp/weight against U to this PNG")
     ap.add_argument("--plateau-tol", type=float, default=0.03)
     ap.add_argument("--settle", type=float, default=0.25, help="ignore t below this (the bed settles) [s]")
+    ap.add_argument("--hold-skip", type=float, default=0.2, help="skip this much of the hold after the ramp [s]")
     args = ap.parse_args()
 
     case = yaml.safe_load(open(args.case))
@@ -82,9 +83,12 @@ def main():
     keep = t >= args.settle
     t, U, dp = t[keep], U[keep], dp[keep]
 
-    # plateau: the upper third of the velocities reached
-    top = U >= U.max() * 2 / 3
-    plateau = float(np.median(dp[top]))
+    # plateau: the time average over the hold at the top velocity (after --hold-skip)
+    top = t >= ramp + args.hold_skip
+    if top.sum() < 10:
+        sys.exit("min_fluidization.py: the run needs a hold at the top velocity after the ramp (time.end > ramp)")
+    plateau = float(np.mean(dp[top]))
+    spread = float(np.std(dp[top]))
     # fixed-bed branch: dp below 60 % of the weight
     fixed = dp < 0.6 * weight
     if fixed.sum() < 5:
@@ -108,7 +112,8 @@ def main():
     u_er = ergun_umf(d, rho_p, rho_g, mu, g, eps_bed)
 
     print(f"particles {mass.size}, bed weight per area {weight:.2f} Pa (buoyant), top of bed {z.max()*1e3:.1f} mm")
-    print(f"plateau dp {plateau:.2f} Pa = {plateau / weight:.4f} x weight ({100 * (plateau / weight - 1):+.2f} %)")
+    print(f"plateau dp {plateau:.2f} Pa (time average over t >= {ramp + args.hold_skip:g} s, std {spread:.1f} Pa) = "
+          f"{plateau / weight:.4f} x weight ({100 * (plateau / weight - 1):+.2f} %)")
     print(f"u_mf {u_mf:.4f} m/s (t = {t_mf:.3f} s); Wen-Yu {u_wy:.4f} m/s (Ar {ar:.0f}): ratio {u_mf / u_wy:.3f}; "
           f"Ergun at the bed's eps {eps_bed:.4f}: {u_er:.4f} m/s, ratio {u_mf / u_er:.3f}")
     print(f"fixed-bed fit dp = {a:.1f} U + {b:.1f} U^2 over {fixed.sum()} points")

@@ -1,8 +1,9 @@
 # Minimum fluidization: about 7,700 glass spheres of 1 mm settle in a square column (15 mm, free-slip and
-# frictionless walls) while the air through the distributor rises slowly from 0 to 1 m/s over 1.5 s. The
-# pressure drop across the bed grows as Ergun's and levels off at the bed's buoyant weight per area;
-# tools/min_fluidization.py reads monitors.csv, finds u_mf and compares it with Wen & Yu (1966) and with
-# Ergun at the bed's own porosity.
+# frictionless walls) while the air through the distributor rises slowly from 0 to 0.85 m/s over 1.2 s,
+# then stays there (about 1.4 u_mf) until 2 s. The pressure drop across the bed grows as Ergun's and levels
+# off at the bed's buoyant weight per area (a narrow column slugs: the plateau is the time average over
+# the hold); tools/min_fluidization.py reads monitors.csv, finds u_mf and compares it with Wen & Yu (1966)
+# and with Ergun at the bed's own porosity.
 title: minimum fluidization, 1 mm glass in air, velocity ramp
 gravity: [0, 0, -9.81]
 domain: {size: [0.015, 0.015, 0.075]}
@@ -13,9 +14,9 @@ boundaries:
   x_max: {slip: free_slip}
   y_min: {slip: free_slip}
   y_max: {slip: free_slip}
-  z_min: {type: inlet, velocity: 1.0, ramp: 1.5}
+  z_min: {type: inlet, velocity: 0.85, ramp: 1.2}
   z_max: {type: outlet}
-time: {end: 1.5, dt: 1.0e-4}
+time: {end: 2.0, dt: 2.0e-4}
 particles:
   groups:
     - {diameter: 0.001, density: 2500, insert: random, solids_fraction: 0.3, seed: 11,
