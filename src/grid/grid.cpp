@@ -14,7 +14,7 @@ Grid::Grid(MPI_Comm comm, const config::DomainConfig& dom, const config::GridCon
   }
   auto bt = [&](int d) { return periodic_[d] ? DM_BOUNDARY_PERIODIC : DM_BOUNDARY_GHOSTED; };
   CFD_PETSC(DMDACreate3d(comm, bt(0), bt(1), bt(2), DMDA_STENCIL_BOX, n_[0], n_[1], n_[2], PETSC_DECIDE,
-                         PETSC_DECIDE, PETSC_DECIDE, 1, 2, nullptr, nullptr, nullptr, &da_));
+                         PETSC_DECIDE, PETSC_DECIDE, 1, kGhostWidth, nullptr, nullptr, nullptr, &da_));
   CFD_PETSC(DMSetUp(da_));
   const PetscInt *lx, *ly, *lz;
   CFD_PETSC(DMDAGetInfo(da_, nullptr, nullptr, nullptr, nullptr, &procs_[0], &procs_[1], &procs_[2], nullptr,
@@ -41,7 +41,7 @@ Grid::Grid(MPI_Comm comm, const config::DomainConfig& dom, const config::GridCon
     if (!periodic_[d]) fl[d].back() += 1;
   }
   CFD_PETSC(DMDACreate3d(comm, bt(0), bt(1), bt(2), DMDA_STENCIL_BOX, nf[0], nf[1], nf[2], procs_[0], procs_[1],
-                         procs_[2], 1, 2, fl[0].data(), fl[1].data(), fl[2].data(), &fda_));
+                         procs_[2], 1, kGhostWidth, fl[0].data(), fl[1].data(), fl[2].data(), &fda_));
   CFD_PETSC(DMSetUp(fda_));
 
   PetscInt xs, ys, zs, xm, ym, zm;

@@ -296,3 +296,36 @@ boundaries:
     EXPECT_NEAR(e_mean, 0.7, 0.02);
   }
 }
+
+// Particles rising just across the cell faces where the ranks' boxes meet: between migrations they sit up
+// to half the skin inside the next rank's box, where their kernel reaches a cell further and its faces one
+// face further (a third ghost layer; with two, this test read past the face arrays). The grid's particle
+// volume stays exact.
+TEST(Coupling, ParticlesJustPastTheirRankBoxDepositWithinTheGhosts) {
+  auto cfg = test::make_case(R"(
+gravity: [0, 0, 0]
+domain: {size: [0.004, 0.004, 0.064]}
+grid: {cells: [1, 1, 16]}
+gas: {energy: false}
+time: {end: 1, dt: 1e-4}
+particles:
+  groups:
+    - {diameter: 0.001, density: 2500, velocity: [0, 0, 0.5], insert: lattice, spacing: 0.004,
+       region: {min: [0.0015, 0.0015, 0.00349], max: [0.0025, 0.0025, 0.064]}}
+  contact: {k_n: 1000}
+  skin: 1e-4
+coupling: {drag: gidaspow}
+)");
+  app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
+  ASSERT_EQ(sim.dem()->stats().count, 15);
+  const double vp = 15 * particles::sphere_volume(0.001);
+  for (int s = 1; s <= 6; ++s) {
+    sim.run(s * 1e-4);
+    const std::vector<double> eps = test::gather(sim.grid(), sim.gas().eps());
+    double vs = 0;
+    for (double e : eps) vs += (1 - e) * sim.grid().cell_volume();
+    MPI_Bcast(&vs, 1, MPI_DOUBLE, 0, PETSC_COMM_WORLD);
+    EXPECT_NEAR(vs, vp, 1e-13 * vp) << "step " << s;
+  }
+  EXPECT_GT(sim.dem()->stats().rebuilds, 1);
+}

@@ -39,10 +39,14 @@ class Grid {
   Grid& operator=(const Grid&) = delete;
 
   MPI_Comm comm() const { return comm_; }
-  DM da() const { return da_; }      // fields: box stencil, width 2
+  // Ghost layers of the field DMDAs. The gas stencils need 2 (TVD); particle coupling needs 3: a particle
+  // may sit up to half the DEM skin (less than a cell) outside its rank's box, its kernel reaches one
+  // more cell, and the faces of that cell one more face.
+  static constexpr Int kGhostWidth = 3;
+  DM da() const { return da_; }      // fields: box stencil, width kGhostWidth
   DM pda() const { return pda_; }    // pressure operator: star stencil, width 1, same ownership, no coordinates
   DM da3() const { return da3_; }    // 3 dof per cell (cell-centred vectors for output)
-  DM fda() const { return fda_; }    // face velocities, box stencil, width 2
+  DM fda() const { return fda_; }    // face velocities, box stencil, width kGhostWidth
   // Faces of component c owned here and inside the box (boundary faces included).
   IndexBox face_owned(int c) const;
   const Int3& cells() const { return n_; }
