@@ -59,3 +59,10 @@ add_test(NAME packed_bed_heating_np2
          COMMAND sh -c "rm -rf out/packed_bed_heating && ${MPIEXEC_EXECUTABLE} -np 2 --oversubscribe $<TARGET_FILE:cfddem> ${PROJECT_SOURCE_DIR}/cases/packed_bed_heating/case.yaml && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/packed_bed.py out/packed_bed_heating --from 2 --max 0.02"
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(packed_bed_heating_np2 PROPERTIES ENVIRONMENT "${_mpi_env}")
+
+# Minimum fluidization (cases/minimum_fluidization, about 7 min at 2 ranks): under a slow velocity ramp the
+# bed pressure drop levels off at the bed weight within 3 %; u_mf is reported against Wen-Yu and Ergun.
+add_test(NAME minimum_fluidization_np2
+         COMMAND sh -c "rm -rf out/minimum_fluidization && ${MPIEXEC_EXECUTABLE} -np 2 --oversubscribe $<TARGET_FILE:cfddem> ${PROJECT_SOURCE_DIR}/cases/minimum_fluidization/case.yaml && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/min_fluidization.py out/minimum_fluidization ${PROJECT_SOURCE_DIR}/cases/minimum_fluidization/case.yaml --plateau-tol 0.03"
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(minimum_fluidization_np2 PROPERTIES ENVIRONMENT "${_mpi_env}" PROCESSORS 2 TIMEOUT 2400)

@@ -3,7 +3,8 @@
 
 Reads the case (YAML), monitors.csv (the pressure drop between two planes), the eps profiles and the
 particle checkpoint, and reports:
-  - the plateau (time average over the hold at the top velocity) of the bed pressure drop against the bed's buoyant weight per area, V_p (rho_p - rho_g) g / A
+  - the plateau (time average over the hold at the top velocity) of the bed pressure drop, from the inlet
+    face (extrapolated from the first two cell centres) to the top, against the bed's buoyant weight per area, V_p (rho_p - rho_g) g / A
     (the gas column's own hydrostatic rho_g g L is taken off the measured drop);
   - u_mf where the fixed-bed branch (a fit dp = a U + b U^2) meets the plateau, against Wen & Yu (1966),
     Re_mf = sqrt(33.7^2 + 0.0408 Ar) - 33.7, and against Ergun's equation at the bed's own porosity;
@@ -66,9 +67,13 @@ def main():
     rho_p, d = float(group["density"]), float(group["diameter"])
     size = case["domain"]["size"]
     area = float(size[0]) * float(size[1])
-    (drop,) = case["output"]["pressure_drops"]
-    L = abs(float(drop["b"]) - float(drop["a"]))
-    name = drop["name"] + "_Pa"
+    drops = {d["name"]: d for d in case["output"]["pressure_drops"]}
+    if set(drops) != {"dp_bed", "dp_bottom"}:
+        sys.exit("min_fluidization.py: the case needs output.pressure_drops dp_bed (first to last cell centre) "
+                 "and dp_bottom (first to second cell centre)")
+    a0, b0 = float(drops["dp_bed"]["a"]), float(drops["dp_bed"]["b"])
+    h0 = float(drops["dp_bottom"]["b"]) - float(drops["dp_bottom"]["a"])
+    L = b0  # from the inlet face (z = 0) to the upper plane
 
     with h5py.File(os.path.join(args.outdir, "checkpoint.h5"), "r") as f:
         mass = np.array(f["particles/mass"]).ravel()
@@ -79,7 +84,8 @@ def main():
     mon = read_csv(os.path.join(args.outdir, "monitors.csv"))
     t = mon["time_s"]
     U = u_max * np.minimum(1, t / ramp)
-    dp = mon[name] - rho_g * g * L
+    # the particles below the first cell centre weigh too: extrapolate the drop to the inlet face linearly
+    dp = mon["dp_bed_Pa"] + mon["dp_bottom_Pa"] * a0 / h0 - rho_g * g * L
     keep = t >= args.settle
     t, U, dp = t[keep], U[keep], dp[keep]
 

@@ -33,6 +33,7 @@ output:
   interval: 0.5
   monitor_interval: 0.005
   pressure_drops:
-    - {name: dp_bed, axis: 2, a: 0.0015, b: 0.0735}
+    - {name: dp_bed, axis: 2, a: 0.0015, b: 0.0735}     # first and last cell centres
+    - {name: dp_bottom, axis: 2, a: 0.0015, b: 0.0045}  # first two: extrapolates dp_bed to the inlet face
   profiles:
     - {field: eps, axis: 2}
