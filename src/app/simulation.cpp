@@ -89,7 +89,11 @@ void insert_groups(const config::CaseConfig& cfg, const comm::Decomposition& dec
 
 Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions opt)
     : comm_(comm), cfg_(cfg), opt_(opt) {
-  grid_ = std::make_unique<grid::Grid>(comm, cfg_.domain, cfg_.grid);
+  try {
+    grid_ = std::make_unique<grid::Grid>(comm, cfg_.domain, cfg_.grid);
+  } catch (const InputError& e) {  // raised on every rank alike
+    throw InputError(cfg_.file + ": " + e.what());
+  }
   gas_ = std::make_unique<gas::GasSolver>(*grid_, cfg_);
   gas_->initialize();
   if (cfg_.particles.any()) {

@@ -79,6 +79,9 @@ void declare(Section& s, CaseConfig& cfg) {
 
   Section& grid = s.section("grid", "the PETSc DMDA: uniform cells (one cell across a direction is allowed)");
   grid.key("cells", cfg.grid.cells).required().ge(1).le(1 << 20).help("cells per direction");
+  grid.key("ranks", cfg.grid.ranks).def({0, 0, 0}).ge(0).le(1 << 20)
+      .help("MPI ranks per direction (the boxes of the domain decomposition, e.g. [2, 1, 1] to split a bed "
+            "side by side rather than bottom and top); 0: PETSc decides; their product must be the rank count");
 
   Section& gas = s.section("gas", "gas-phase model and properties");
   gas.choice("model", cfg.gas.model, {{"compressible", GasModel::Compressible}, {"incompressible", GasModel::Incompressible}})

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 
+#include "cfddem/core/error.hpp"
+#include "cfddem/core/log.hpp"
+
 namespace cfddem::grid {
 
 Grid::Grid(MPI_Comm comm, const config::DomainConfig& dom, const config::GridConfig& g) : comm_(comm) {
@@ -13,8 +16,25 @@ Grid::Grid(MPI_Comm comm, const config::DomainConfig& dom, const config::GridCon
     periodic_[d] = g.periodic[d];
   }
   auto bt = [&](int d) { return periodic_[d] ? DM_BOUNDARY_PERIODIC : DM_BOUNDARY_GHOSTED; };
-  CFD_PETSC(DMDACreate3d(comm, bt(0), bt(1), bt(2), DMDA_STENCIL_BOX, n_[0], n_[1], n_[2], PETSC_DECIDE,
-                         PETSC_DECIDE, PETSC_DECIDE, 1, kGhostWidth, nullptr, nullptr, nullptr, &da_));
+  int size = 1;
+  CFD_MPI(MPI_Comm_size(comm, &size));
+  PetscInt want[3];
+  long long prod = 1;
+  bool fixed = false;
+  for (int d = 0; d < 3; ++d) {
+    want[d] = g.ranks[d] > 0 ? g.ranks[d] : PETSC_DECIDE;
+    prod *= g.ranks[d] > 0 ? g.ranks[d] : 1;
+    fixed = fixed || g.ranks[d] > 0;
+    if (g.ranks[d] > n_[d])
+      throw InputError(format("grid.ranks: %d ranks along %c but only %d cells", static_cast<int>(g.ranks[d]), "xyz"[d],
+                              static_cast<int>(n_[d])));
+  }
+  if (fixed && (size % prod != 0 || (g.ranks[0] > 0 && g.ranks[1] > 0 && g.ranks[2] > 0 && prod != size)))
+    throw InputError(format("grid.ranks = [%d, %d, %d] does not fit the %d MPI ranks of this run (their product, "
+                            "with 0 for any, must be the rank count)", static_cast<int>(g.ranks[0]),
+                            static_cast<int>(g.ranks[1]), static_cast<int>(g.ranks[2]), size));
+  CFD_PETSC(DMDACreate3d(comm, bt(0), bt(1), bt(2), DMDA_STENCIL_BOX, n_[0], n_[1], n_[2], want[0], want[1], want[2], 1,
+                         kGhostWidth, nullptr, nullptr, nullptr, &da_));
   CFD_PETSC(DMSetUp(da_));
   const PetscInt *lx, *ly, *lz;
   CFD_PETSC(DMDAGetInfo(da_, nullptr, nullptr, nullptr, nullptr, &procs_[0], &procs_[1], &procs_[2], nullptr,

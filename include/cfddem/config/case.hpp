@@ -27,6 +27,7 @@ struct DomainConfig {
 struct GridConfig {
   Int3 cells{0, 0, 0};  // cells per direction [-]
   Bool3 periodic{false, false, false};
+  Int3 ranks{0, 0, 0};  // ranks per direction; 0: PETSc decides
 };
 
 enum class GasModel { Compressible, Incompressible };
