@@ -123,6 +123,8 @@ def main():
         sys.exit(f"no fields_*.h5 in {a.out}")
     rows, curves = [], []
     worst = worst_p = 0.0
+    sq = sq_p = 0.0
+    cnt_sq = cnt_sq_p = 0
     for fn in files:
         with h5py.File(fn, "r") as f:
             t = float(f.attrs["time"])
@@ -159,10 +161,17 @@ def main():
         errp = float(np.max(np.abs(Tpl[inside & (cnt > 0)] - anp[inside & (cnt > 0)])))
         if t >= a.t_from - 1e-9:
             worst, worst_p = max(worst, err), max(worst_p, errp)
+            sq += float(np.sum((Tg[inside] - an[inside]) ** 2))
+            cnt_sq += int(inside.sum())
+            ok = inside & (cnt > 0)
+            sq_p += float(np.sum((Tpl[ok] - anp[ok]) ** 2))
+            cnt_sq_p += int(ok.sum())
         print(f"t = {t:.3f} s: max |dT*| fluid {err:.4f}, particles {errp:.4f} (eps_bed {eps_bed:.4f}, h {h:.0f} W/m2K)")
         curves.append((t, zc[inside], Tg[inside], Tpl[inside], an[inside], anp[inside]))
         for i in np.nonzero(inside)[0]:
             rows.append((t, zc[i], Tg[i], an[i], Tpl[i], anp[i]))
+    print(f"rms dT* over the bed and t >= {a.t_from:g} s: fluid {math.sqrt(sq / max(cnt_sq, 1)):.5f}, "
+          f"particles {math.sqrt(sq_p / max(cnt_sq_p, 1)):.5f}")
     print(f"max |dT*| over t >= {a.t_from:g} s: fluid {worst:.4f}, particles {worst_p:.4f}")
     if a.csv:
         with open(a.csv, "w") as f:

@@ -7,7 +7,7 @@ analytical solution with tools/packed_bed.py and writes
   - a table (markdown, on stdout and in OUT/work_precision.md) and OUT/work_precision.csv: cells, dz, dt,
     wall time, steps, max |dT*| of the fluid and the particles at t >= --from,
   - OUT/work_precision.png: error against wall time (log-log), and error against dz with the observed order,
-  - the observed convergence order between successive levels.
+  - the observed convergence order of the rms errors between successive levels.
 Cells cannot be finer than a particle (3.95 mm): the finest level is 200 cells of 5 mm.
 
 Usage: tools/work_precision.py [--np 2] [--levels 25,50,100,200] [--from 2] [--out build/work_precision]
@@ -51,11 +51,12 @@ def run_level(nz, args, base):
     steps, loop_wall = int(m.group(1)), float(m.group(2))
     chk = subprocess.run([sys.executable, os.path.join(HERE, "packed_bed.py"), case["output"]["directory"],
                           "--from", str(args.t_from)], capture_output=True, text=True)
-    m = re.search(r"fluid ([\d.]+), particles ([\d.]+)\s*$", chk.stdout.strip())
-    if not m:
+    m = re.search(r"max \|dT\*\| over .*: fluid ([\d.]+), particles ([\d.]+)", chk.stdout)
+    q = re.search(r"rms dT\* over .*: fluid ([\d.]+), particles ([\d.]+)", chk.stdout)
+    if not m or not q:
         sys.exit(f"work_precision.py: packed_bed.py gave no errors:\n{chk.stdout}\n{chk.stderr}")
     return dict(nz=nz, dz=1.0 / nz, dt=case["time"]["dt_max"], steps=steps, wall=wall, loop_wall=loop_wall,
-                fluid=float(m.group(1)), particles=float(m.group(2)))
+                fluid=float(m.group(1)), particles=float(m.group(2)), rms=float(q.group(1)), rms_p=float(q.group(2)))
 
 
 def main():
@@ -71,41 +72,49 @@ def main():
     rows = []
     for nz in [int(v) for v in args.levels.split(",")]:
         r = run_level(nz, args, None)
-        print(f"  nz {nz}: {r['wall']:.1f} s, fluid {r['fluid']:.4f}, particles {r['particles']:.4f}", flush=True)
+        print(f"  nz {nz}: {r['wall']:.1f} s, max fluid {r['fluid']:.4f}, particles {r['particles']:.4f}; "
+              f"rms fluid {r['rms']:.5f}, particles {r['rms_p']:.5f}", flush=True)
         rows.append(r)
     lines = [f"| cells along the bed | dz [mm] | dt [s] | steps | wall [s] (np {args.np}) | max dT* fluid | "
-             f"max dT* particles | order (fluid) |", "|---|---|---|---|---|---|---|---|"]
+             f"max dT* particles | rms dT* fluid | rms dT* particles | order (rms fluid) | order (rms particles) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+
+    def order(i, key):
+        if i == 0:
+            return ""
+        return f"{math.log(rows[i - 1][key] / rows[i][key]) / math.log(rows[i - 1]['dz'] / rows[i]['dz']):.2f}"
+
     for i, r in enumerate(rows):
-        order = ""
-        if i > 0:
-            order = f"{math.log(rows[i - 1]['fluid'] / r['fluid']) / math.log(rows[i - 1]['dz'] / r['dz']):.2f}"
         lines.append(f"| {r['nz']} | {1e3 * r['dz']:.1f} | {r['dt']:.4g} | {r['steps']} | {r['wall']:.1f} | "
-                     f"{r['fluid']:.4f} | {r['particles']:.4f} | {order} |")
+                     f"{r['fluid']:.4f} | {r['particles']:.4f} | {r['rms']:.5f} | {r['rms_p']:.5f} | "
+                     f"{order(i, 'rms')} | {order(i, 'rms_p')} |")
     table = "\n".join(lines)
     print(table)
     with open(os.path.join(args.out, "work_precision.md"), "w") as f:
         f.write(f"errors over t >= {args.t_from:g} s against the analytical solution\n\n" + table + "\n")
     with open(os.path.join(args.out, "work_precision.csv"), "w") as f:
-        f.write("nz,dz_m,dt_s,steps,wall_s,fluid_max_dT,particles_max_dT\n")
+        f.write("nz,dz_m,dt_s,steps,wall_s,fluid_max_dT,particles_max_dT,fluid_rms_dT,particles_rms_dT\n")
         for r in rows:
-            f.write(f"{r['nz']},{r['dz']},{r['dt']},{r['steps']},{r['wall']:.3f},{r['fluid']},{r['particles']}\n")
+            f.write(f"{r['nz']},{r['dz']},{r['dt']},{r['steps']},{r['wall']:.3f},{r['fluid']},{r['particles']},"
+                    f"{r['rms']},{r['rms_p']}\n")
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     w = [r["wall"] for r in rows]
-    for key, mk in (("fluid", "o-"), ("particles", "s--")):
+    for key, mk, lab in (("fluid", "o-", "max, fluid"), ("particles", "s-", "max, particles"),
+                         ("rms", "o--", "rms, fluid"), ("rms_p", "s--", "rms, particles")):
         e = [r[key] for r in rows]
-        a1.loglog(w, e, mk, label=key)
-        a2.loglog([1e3 * r["dz"] for r in rows], e, mk, label=key)
+        a1.loglog(w, e, mk, label=lab)
+        a2.loglog([1e3 * r["dz"] for r in rows], e, mk, label=lab)
         for r in rows:
             a1.annotate(f"{r['nz']}", (r["wall"], r[key]), fontsize=7)
     dz = [1e3 * r["dz"] for r in rows]
-    e0 = rows[-1]["fluid"]
+    e0 = rows[-1]["rms"]
     a2.loglog(dz, [e0 * (x / dz[-1]) ** 1 for x in dz], "k:", lw=0.8, label="order 1")
     a2.loglog(dz, [e0 * (x / dz[-1]) ** 2 for x in dz], "k-.", lw=0.8, label="order 2")
     a1.set_xlabel(f"wall time [s] ({args.np} ranks)")
-    a1.set_ylabel(f"max |dT*|, t >= {args.t_from:g} s")
+    a1.set_ylabel(f"|dT*| against eq. 7, t >= {args.t_from:g} s")
     a1.set_title("work-precision (labels: cells along the bed)")
     a2.set_xlabel("cell height dz [mm] (dt proportional)")
     a2.set_title("convergence")
