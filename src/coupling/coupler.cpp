@@ -131,9 +131,9 @@ static Vec3 grad_p(const AxisWeights* cell, const AxisWeights* face, A& gp_faces
   return gp;
 }
 
-// dp/dx_c on the interior faces of component c, with their ghosts. A particle may sit up to the DEM's skin
-// outside its rank's box, so its faces reach two cells past the box: a face difference taken there would
-// need a third ghost layer of the pressure, which the grid does not have.
+// dp/dx_c on the interior faces of component c, with their ghosts: once per face rather than once per
+// particle and face, and read like the face velocities (a particle up to half the skin outside its
+// rank's box reaches the outermost ghost faces, whose differences would need one more pressure layer).
 void Coupler::update_grad_p() {
   const grid::Grid& g = gas_.grid();
   grid::Array3 pr(g.da(), gas_.p().l, true);
