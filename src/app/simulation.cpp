@@ -90,7 +90,8 @@ void insert_groups(const config::CaseConfig& cfg, const comm::Decomposition& dec
 Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions opt)
     : comm_(comm), cfg_(cfg), opt_(opt) {
   try {
-    grid_ = std::make_unique<grid::Grid>(comm, cfg_.domain, cfg_.grid);
+    grid_ = std::make_unique<grid::Grid>(comm, cfg_.domain, cfg_.grid,
+                                         cfg_.particles.any() ? grid::Grid::kCoupledGhosts : grid::Grid::kGasGhosts);
   } catch (const InputError& e) {  // raised on every rank alike
     throw InputError(cfg_.file + ": " + e.what());
   }

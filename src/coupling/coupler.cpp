@@ -66,11 +66,12 @@ Coupler::Coupler(gas::GasSolver& gas, dem::DemSolver& dem, const config::CaseCon
                               "(%.3e m); the unresolved CFD-DEM model needs cells of at least one diameter",
                               cfg.file.c_str(), g.h()[d], "xyz"[d], dmax));
   // A particle moves up to half the skin between migrations; its kernel then still lies in the ghost layers
-  // (grid::Grid::kGhostWidth) only if that is less than a cell.
+  // (grid::Grid::kCoupledGhosts) only if that is less than a cell.
   for (int d = 0; d < 3; ++d)
     if (g.cells()[d] > 1 && 0.5 * dem.skin() >= g.h()[d])
       throw InputError(format("%s: particles.skin = %.3e m: half of it must be less than a cell (%.3e m in %c) for "
                               "the coupling's ghost layers", cfg.file.c_str(), dem.skin(), g.h()[d], "xyz"[d]));
+  if (g.ghosts() < grid::Grid::kCoupledGhosts) throw Error("coupling: the grid needs kCoupledGhosts ghost layers");
   if (heat_ && !p.thermal()) throw Error("coupling: heat transfer needs particle temperatures");
   CFD_PETSC(DMDACreateCompatibleDMDA(g.da(), 3, &cda_));
   CFD_PETSC(DMDACreateCompatibleDMDA(g.fda(), 6, &fda6_));

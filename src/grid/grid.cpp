@@ -1,13 +1,15 @@
 #include "cfddem/grid/grid.hpp"
 
 #include <algorithm>
+#include <string>
 
 #include "cfddem/core/error.hpp"
 #include "cfddem/core/log.hpp"
 
 namespace cfddem::grid {
 
-Grid::Grid(MPI_Comm comm, const config::DomainConfig& dom, const config::GridConfig& g) : comm_(comm) {
+Grid::Grid(MPI_Comm comm, const config::DomainConfig& dom, const config::GridConfig& g, Int ghosts)
+    : comm_(comm), ghosts_(ghosts) {
   for (int d = 0; d < 3; ++d) {
     n_[d] = g.cells[d];
     size_[d] = dom.size[d];
@@ -33,8 +35,31 @@ Grid::Grid(MPI_Comm comm, const config::DomainConfig& dom, const config::GridCon
     throw InputError(format("grid.ranks = [%d, %d, %d] does not fit the %d MPI ranks of this run (their product, "
                             "with 0 for any, must be the rank count)", static_cast<int>(g.ranks[0]),
                             static_cast<int>(g.ranks[1]), static_cast<int>(g.ranks[2]), size));
+  {
+    // PETSc's split, found on a probe with one ghost layer, so that a too thin box is an input error here
+    // rather than a PETSc error inside DMSetUp.
+    DM probe;
+    CFD_PETSC(DMDACreate3d(comm, bt(0), bt(1), bt(2), DMDA_STENCIL_BOX, n_[0], n_[1], n_[2], want[0], want[1], want[2],
+                           1, 1, nullptr, nullptr, nullptr, &probe));
+    CFD_PETSC(DMSetUp(probe));
+    PetscInt pr[3];
+    const PetscInt* l[3];
+    CFD_PETSC(DMDAGetInfo(probe, nullptr, nullptr, nullptr, nullptr, &pr[0], &pr[1], &pr[2], nullptr, nullptr, nullptr,
+                          nullptr, nullptr, nullptr));
+    CFD_PETSC(DMDAGetOwnershipRanges(probe, &l[0], &l[1], &l[2]));
+    std::string thin;
+    for (int d = 0; d < 3 && thin.empty(); ++d)
+      if (pr[d] > 1 && *std::min_element(l[d], l[d] + pr[d]) < ghosts_)
+        thin = format("grid.cells: split %d x %d x %d between %d ranks, a rank's box is %d cells wide along %c; "
+                      "%s needs at least %d (use more cells, fewer ranks, or grid.ranks to split elsewhere)",
+                      static_cast<int>(pr[0]), static_cast<int>(pr[1]), static_cast<int>(pr[2]), size,
+                      static_cast<int>(*std::min_element(l[d], l[d] + pr[d])), "xyz"[d],
+                      ghosts_ > kGasGhosts ? "the particle coupling" : "the gas stencil", static_cast<int>(ghosts_));
+    CFD_PETSC(DMDestroy(&probe));
+    if (!thin.empty()) throw InputError(thin);
+  }
   CFD_PETSC(DMDACreate3d(comm, bt(0), bt(1), bt(2), DMDA_STENCIL_BOX, n_[0], n_[1], n_[2], want[0], want[1], want[2], 1,
-                         kGhostWidth, nullptr, nullptr, nullptr, &da_));
+                         ghosts_, nullptr, nullptr, nullptr, &da_));
   CFD_PETSC(DMSetUp(da_));
   const PetscInt *lx, *ly, *lz;
   CFD_PETSC(DMDAGetInfo(da_, nullptr, nullptr, nullptr, nullptr, &procs_[0], &procs_[1], &procs_[2], nullptr,
@@ -61,7 +86,7 @@ Grid::Grid(MPI_Comm comm, const config::DomainConfig& dom, const config::GridCon
     if (!periodic_[d]) fl[d].back() += 1;
   }
   CFD_PETSC(DMDACreate3d(comm, bt(0), bt(1), bt(2), DMDA_STENCIL_BOX, nf[0], nf[1], nf[2], procs_[0], procs_[1],
-                         procs_[2], 1, kGhostWidth, fl[0].data(), fl[1].data(), fl[2].data(), &fda_));
+                         procs_[2], 1, ghosts_, fl[0].data(), fl[1].data(), fl[2].data(), &fda_));
   CFD_PETSC(DMSetUp(fda_));
 
   PetscInt xs, ys, zs, xm, ym, zm;

@@ -1,6 +1,6 @@
 # particles.dt above a third of the collision time must stop the run with a message
 domain: {size: [0.02, 0.02, 0.04]}
-grid: {cells: [2, 2, 4]}
+grid: {cells: [2, 2, 6]}
 gas: {energy: false}
 time: {end: 0.001}
 particles:

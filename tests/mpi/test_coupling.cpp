@@ -15,7 +15,7 @@ namespace {
 config::CaseConfig hot_box(double dt) {
   return test::make_case(format(R"(
 domain: {size: [0.04, 0.04, 0.04]}
-grid: {cells: [4, 4, 4]}
+grid: {cells: [6, 6, 6]}
 initial: {temperature: 300}
 time: {end: 1, dt: %g}
 particles:
@@ -73,7 +73,7 @@ struct Settled {
 Settled settle(double dt, double t_end, const char* drag) {
   auto cfg = test::make_case(format(R"(
 domain: {size: [0.1, 0.1, 0.4]}
-grid: {cells: [5, 5, 20]}
+grid: {cells: [5, 5, 20], ranks: [1, 1, 0]}
 gas: {energy: false}
 time: {end: %g, dt: %g}
 particles:
@@ -154,8 +154,8 @@ Heat heat_content(app::Simulation& sim) {
 
 }  // namespace
 
-// A closed adiabatic box of air at 300 K with 512 hot (400 K) fixed glass spheres of 0.5 mm, 8 in each
-// cell, their heat capacity about the gas's: after 18 system time constants every particle and every cell
+// A closed adiabatic box of air at 300 K with 1728 hot (400 K) fixed glass spheres of 0.5 mm, 8 in each
+// cell, their heat capacity 1.8 times the gas's: after 18 system time constants every particle and every cell
 // is at the energy balance's temperature T_eq = (C_g T_g + C_p T_p)/(C_g + C_p) within 0.1 % of the
 // initial difference, and no temperature ever leaves [300 K, 400 K] (a step of 3 % of the particles' time
 // constant). The exchange itself is exact (the test above); the total heat drifts by about 1e-8 of the
@@ -166,20 +166,20 @@ Heat heat_content(app::Simulation& sim) {
 TEST(Coupling, ClosedAdiabaticBoxReachesTheEnergyBalance) {
   auto cfg = test::make_case(R"(
 gravity: [0, 0, 0]
-domain: {size: [0.04, 0.04, 0.04]}
-grid: {cells: [4, 4, 4]}
+domain: {size: [0.048, 0.048, 0.048]}
+grid: {cells: [6, 6, 6]}
 initial: {temperature: 300}
 time: {end: 15, dt: 0.05}
 solver: {mass_tol: 1e-13, pressure_rtol: 1e-12}
 particles:
   frozen: true
   groups:
-    - {diameter: 5e-4, density: 2500, heat_capacity: 840, temperature: 400, insert: lattice, spacing: 0.005,
-       region: {min: [0.00225, 0.00225, 0.00225], max: [0.04, 0.04, 0.04]}}
+    - {diameter: 5e-4, density: 2500, heat_capacity: 840, temperature: 400, insert: lattice, spacing: 0.004,
+       region: {min: [0.00175, 0.00175, 0.00175], max: [0.048, 0.048, 0.048]}}
 coupling: {drag: gidaspow, heat: gunn}
 )");
   app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
-  ASSERT_EQ(sim.dem()->stats().count, 512);
+  ASSERT_EQ(sim.dem()->stats().count, 1728);
   const Heat h0 = heat_content(sim);
   const double T_eq = (h0.gas + h0.particles) / (h0.capacity_g + h0.capacity_p);
   EXPECT_GT(h0.capacity_p, 0.5 * h0.capacity_g);  // the exchange moves both sides

@@ -33,7 +33,9 @@ inline void for_box(const IndexBox& b, Fn&& fn) {
 class Grid {
  public:
   // Collective on comm.
-  Grid(MPI_Comm comm, const config::DomainConfig& dom, const config::GridConfig& g);
+  // Collective. ghosts: kGasGhosts, or kCoupledGhosts with particles (InputError when a rank's box would
+  // be thinner).
+  Grid(MPI_Comm comm, const config::DomainConfig& dom, const config::GridConfig& g, Int ghosts = kGasGhosts);
   ~Grid();
   Grid(const Grid&) = delete;
   Grid& operator=(const Grid&) = delete;
@@ -41,12 +43,14 @@ class Grid {
   MPI_Comm comm() const { return comm_; }
   // Ghost layers of the field DMDAs. The gas stencils need 2 (TVD); particle coupling needs 3: a particle
   // may sit up to half the DEM skin (less than a cell) outside its rank's box, its kernel reaches one
-  // more cell, and the faces of that cell one more face.
-  static constexpr Int kGhostWidth = 3;
-  DM da() const { return da_; }      // fields: box stencil, width kGhostWidth
+  // more cell, and the faces of that cell one more face. Every rank's box must be at least this many
+  // cells wide along each direction that is split between ranks.
+  static constexpr Int kGasGhosts = 2, kCoupledGhosts = 3;
+  Int ghosts() const { return ghosts_; }
+  DM da() const { return da_; }      // fields: box stencil, width ghosts()
   DM pda() const { return pda_; }    // pressure operator: star stencil, width 1, same ownership, no coordinates
   DM da3() const { return da3_; }    // 3 dof per cell (cell-centred vectors for output)
-  DM fda() const { return fda_; }    // face velocities, box stencil, width kGhostWidth
+  DM fda() const { return fda_; }    // face velocities, box stencil, width ghosts()
   // Faces of component c owned here and inside the box (boundary faces included).
   IndexBox face_owned(int c) const;
   const Int3& cells() const { return n_; }
@@ -72,6 +76,7 @@ class Grid {
   MPI_Comm comm_;
   DM da_ = nullptr, pda_ = nullptr, da3_ = nullptr, fda_ = nullptr;
   Int3 n_{};
+  Int ghosts_ = kGasGhosts;
   Vec3 h_{}, origin_{}, size_{};
   bool periodic_[3]{};
   IndexBox owned_, ghosted_;
