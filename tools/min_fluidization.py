@@ -110,7 +110,6 @@ def main():
     tt = times[np.argmin(abs(times - t_mf))]
     sel = prof["time_s"] == tt
     zs, es = prof["position_m"][sel], prof["eps"][sel]
-    dz = zs[1] - zs[0]
     # the bed: solids volume over the layers fully below the surface (eps < 0.6), skipping the bottom layer
     inside = (es < 0.6) & (zs > zs[0])
     eps_bed = float(np.mean(es[inside])) if inside.any() else float("nan")

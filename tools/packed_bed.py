@@ -83,6 +83,30 @@ def dispersion_model(times, z_out, eps, h, a, rho, cp, k, rho_p, cp_p, u0, d, be
     return out, k_ax
 
 
+def check_dispersion_model(eps, rho, cp, k, u0, d, bed):
+    """Checks dispersion_model without interphase exchange (h = 0) against the closed-form solution of
+    advection-dispersion with a flux (Danckwerts) inlet on a half-line (van Genuchten & Alves 1982):
+    T* = erfc(A)/2 + sqrt(u^2 t/(pi D)) e^(-A^2) - (1 + u z/D + u^2 t/D) e^(u z/D) erfc(B)/2,
+    A = (z - u t)/(2 sqrt(D t)), B = (z + u t)/(2 sqrt(D t)), while the front is far from the bed's exit."""
+    from scipy.special import erfc, erfcx
+
+    times = [0.5, 1.0]
+    z = np.linspace(0.005, 0.6 * bed, 60)
+    model, k_ax = dispersion_model(times, z, eps, 0.0, 0.0, rho, cp, k, 1.0, 1.0, u0, d, bed)
+    u, D = u0 / eps, k_ax / (eps * rho * cp)
+    worst = 0.0
+    for t in times:
+        A = (z - u * t) / (2 * np.sqrt(D * t))
+        B = (z + u * t) / (2 * np.sqrt(D * t))
+        # e^(u z/D) erfc(B) = e^(u z/D - B^2) erfcx(B), which does not overflow
+        exact = (0.5 * erfc(A) + np.sqrt(u * u * t / (np.pi * D)) * np.exp(-A * A)
+                 - 0.5 * (1 + u * z / D + u * u * t / D) * np.exp(u * z / D - B * B) * erfcx(B))
+        worst = max(worst, float(np.max(np.abs(model[round(t, 6)][0] - exact))))
+    if worst > 2e-3:
+        sys.exit(f"packed_bed.py: the 1-D dispersion model is off the closed form by {worst:.2e}")
+    return worst
+
+
 def gunn_nu(eps, re, pr):
     p3 = pr ** (1 / 3)
     return (7 - 10 * eps + 5 * eps ** 2) * (1 + 0.7 * re ** 0.2 * p3) + (1.33 - 2.4 * eps + 1.2 * eps ** 2) * re ** 0.7 * p3
@@ -179,6 +203,8 @@ def main():
             for r in rows:
                 f.write(",".join(f"{v:.6g}" for v in r) + "\n")
     if a.plot:
+        chk = check_dispersion_model(eps_bed, a.rho, a.cp, a.k, a.u0, a.d, a.bed)
+        print(f"1-D dispersion model without exchange against the closed form: max |dT*| {chk:.1e}")
         t_list = [c[0] for c in curves]
         model, k_ax = dispersion_model(t_list, curves[0][1], eps_bed, h, area, a.rho, a.cp, a.k, a.rho_p, a.cp_p,
                                        a.u0, a.d, a.bed)

@@ -26,7 +26,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
 
-def run_level(nz, args, base):
+def run_level(nz, args):
     case = yaml.safe_load(open(os.path.join(ROOT, "cases/packed_bed_heating/case.yaml")))
     nx, ny, nz0 = case["grid"]["cells"]
     dt0 = float(case["time"]["dt_max"])
@@ -71,7 +71,7 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     rows = []
     for nz in [int(v) for v in args.levels.split(",")]:
-        r = run_level(nz, args, None)
+        r = run_level(nz, args)
         print(f"  nz {nz}: {r['wall']:.1f} s, max fluid {r['fluid']:.4f}, particles {r['particles']:.4f}; "
               f"rms fluid {r['rms']:.5f}, particles {r['rms_p']:.5f}", flush=True)
         rows.append(r)

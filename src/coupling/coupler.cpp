@@ -140,9 +140,7 @@ void Coupler::update_grad_p() {
   grid::Array3 pr(g.da(), gas_.p().l, true);
   {
     DofArray a(fda3_, gpg_, false);
-    PetscInt xs, ys, zs, xm, ym, zm;
-    CFD_PETSC(DMDAGetCorners(g.fda(), &xs, &ys, &zs, &xm, &ym, &zm));
-    grid::for_box(grid::IndexBox{{xs, ys, zs}, {xs + xm, ys + ym, zs + zm}}, [&](const Int3& x) {
+    grid::for_box(g.fda_owned(), [&](const Int3& x) {
       for (int c = 0; c < 3; ++c) {
         const bool interior = x[c] > 0 && x[c] < g.cells()[c] && x[(c + 1) % 3] < g.cells()[(c + 1) % 3] &&
                               x[(c + 2) % 3] < g.cells()[(c + 2) % 3];
@@ -279,12 +277,9 @@ void Coupler::deposit(Real dt) {
     CFD_PETSC(DMLocalToGlobalBegin(fda6_, fl_, ADD_VALUES, fg_));
     CFD_PETSC(DMLocalToGlobalEnd(fda6_, fl_, ADD_VALUES, fg_));
     DofArray a(fda6_, fg_, true);
-    PetscInt xs, ys, zs, xm, ym, zm;
-    CFD_PETSC(DMDAGetCorners(g.fda(), &xs, &ys, &zs, &xm, &ym, &zm));
-    const grid::IndexBox box{{xs, ys, zs}, {xs + xm, ys + ym, zs + zm}};
     for (int c = 0; c < 3; ++c) {
       grid::Array3 K(g.fda(), gas_.K(c).l), f(g.fda(), gas_.f(c).l);
-      grid::for_box(box, [&](const Int3& x) {
+      grid::for_box(g.fda_owned(), [&](const Int3& x) {
         K.at(x) = a(x, 2 * c) / Vc;
         f.at(x) = a(x, 2 * c + 1) / Vc;
       });

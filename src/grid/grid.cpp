@@ -96,6 +96,9 @@ Grid::Grid(MPI_Comm comm, const config::DomainConfig& dom, const config::GridCon
   CFD_PETSC(DMDAGetGhostCorners(da_, &xs, &ys, &zs, &xm, &ym, &zm));
   ghosted_.lo = {xs, ys, zs};
   ghosted_.hi = {xs + xm, ys + ym, zs + zm};
+  CFD_PETSC(DMDAGetCorners(fda_, &xs, &ys, &zs, &xm, &ym, &zm));
+  fda_owned_.lo = {xs, ys, zs};
+  fda_owned_.hi = {xs + xm, ys + ym, zs + zm};
 }
 
 IndexBox Grid::face_owned(int c) const {

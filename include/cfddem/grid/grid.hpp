@@ -53,6 +53,9 @@ class Grid {
   DM fda() const { return fda_; }    // face velocities, box stencil, width ghosts()
   // Faces of component c owned here and inside the box (boundary faces included).
   IndexBox face_owned(int c) const;
+  // Everything fda() owns here: the faces of all components, with the extra layer past the last cells
+  // (DMDAGetCorners of fda()).
+  const IndexBox& fda_owned() const { return fda_owned_; }
   const Int3& cells() const { return n_; }
   const Vec3& h() const { return h_; }
   const Vec3& origin() const { return origin_; }
@@ -79,7 +82,7 @@ class Grid {
   Int ghosts_ = kGasGhosts;
   Vec3 h_{}, origin_{}, size_{};
   bool periodic_[3]{};
-  IndexBox owned_, ghosted_;
+  IndexBox owned_, ghosted_, fda_owned_;
   std::vector<Int> ranges_[3];  // ownership ranges per direction (cells per rank)
   Int3 procs_{};
 };
