@@ -56,7 +56,7 @@ set_tests_properties(cli_dem_dt_too_large PROPERTIES PASS_REGULAR_EXPRESSION "pa
 # two-equation analytical solution, max |dT*| below 0.02 once the inlet front (a jump the grid cannot
 # carry) has decayed (t >= 2 s).
 add_test(NAME packed_bed_heating_np2
-         COMMAND sh -c "rm -rf out/packed_bed_heating && ${MPIEXEC_EXECUTABLE} -np 2 --oversubscribe $<TARGET_FILE:cfddem> ${PROJECT_SOURCE_DIR}/cases/packed_bed_heating/case.yaml && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/packed_bed.py out/packed_bed_heating --from 2 --max 0.02"
+         COMMAND sh -c "rm -rf out/packed_bed_heating && ${MPIEXEC_EXECUTABLE} -np 2 --oversubscribe $<TARGET_FILE:cfddem> ${PROJECT_SOURCE_DIR}/cases/packed_bed_heating/case.yaml && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/packed_bed.py out/packed_bed_heating --from 2 --max 0.01"
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(packed_bed_heating_np2 PROPERTIES ENVIRONMENT "${_mpi_env}")
 

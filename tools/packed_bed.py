@@ -8,9 +8,11 @@ formulas.md "Packed-bed heating").
 Reads every fields_*.h5 snapshot: the water temperature averaged over each cross-section of cells, and the
 particle temperature averaged over the particles of each cell layer, along the bed. The analytical
 T*(x, y) uses h from Gunn's correlation at the bed's mean porosity and Re = rho U0 d / mu (what the
-simulation uses in the uniform bed), x = h a z / (rho Cp U0), y = B (t - z/u), a = 6 eps_p / d.
+simulation uses in the uniform bed), x = h a z / (rho Cp U0), y = B (t - z/u), a = 6 eps_p / d. Like is
+compared with like: each cell's fluid average with the analytical T* averaged over the cell, each layer's
+particle mean with the mean of the analytical Tp* at its particles' heights.
 Prints max |T* - T*_analytic| and max |Tp* - Tp*_analytic| over the bed (cell layers whose centres lie
-inside it) at each time and overall; exit status 1 if --max is given and exceeded. The plot (like the
+inside it) at each time and overall; exit status 1 if --max is given and the fluid or the particles exceed it. The plot (like the
 paper's Fig. 1) adds the 1-D discretised model with axial conduction and dispersion (dispersion_model).
 """
 import argparse
@@ -21,6 +23,9 @@ import sys
 
 import h5py
 import numpy as np
+
+
+SUB = 16  # sub-points per cell of the analytical cell average
 
 
 def t_star(x, y, n=4001):
@@ -138,7 +143,7 @@ def main():
     ap.add_argument("--height", type=float, default=1.0, help="channel length [m]")
     ap.add_argument("--plot")
     ap.add_argument("--csv")
-    ap.add_argument("--max", type=float, help="fail if the largest fluid |dT*| at t >= --from exceeds this")
+    ap.add_argument("--max", type=float, help="fail if the largest fluid or particle |dT*| at t >= --from exceeds this")
     ap.add_argument("--from", dest="t_from", type=float, default=0.0, help="first time checked against --max [s]")
     a = ap.parse_args()
     self_test()
@@ -174,13 +179,19 @@ def main():
         cnt = np.bincount(layer, minlength=nz)
         Tpl = np.bincount(layer, weights=Tp, minlength=nz) / np.maximum(cnt, 1)
         Tpl = (Tpl - a.t0) / (a.tin - a.t0)
-        an, anp = [], []
-        for z in zc:
-            x = h * area * z / (a.rho * a.cp * a.u0)
-            y = B * (t - z / u)
-            an.append(t_star(x, y))
-            anp.append(tp_star(x, y))
-        an, anp = np.array(an), np.array(anp)
+        # Like with like: the fluid's cell averages against the analytical solution averaged over each cell
+        # (the front at z = u t is a jump of e^-x, which a point value at the centre would compare with a
+        # smoothed cell average), the particles' layer means against the mean of the analytical solution at
+        # the particles' own heights.
+        def x_of(z):
+            return h * area * z / (a.rho * a.cp * a.u0)
+
+        sub = (np.arange(SUB) + 0.5) / SUB - 0.5
+        an = np.array([np.mean([t_star(x_of(z), B * (t - z / u)) for z in zc[i] + sub * dz]) if inside[i] else 0.0
+                       for i in range(nz)])
+        zs, inv = np.unique(np.round(xp[:, 2], 9), return_inverse=True)
+        tp_at = np.array([tp_star(x_of(z), B * (t - z / u)) if z < a.bed else 0.0 for z in zs])
+        anp = np.bincount(layer, weights=tp_at[inv], minlength=nz) / np.maximum(cnt, 1)
         err = float(np.max(np.abs(Tg[inside] - an[inside])))
         errp = float(np.max(np.abs(Tpl[inside & (cnt > 0)] - anp[inside & (cnt > 0)])))
         if t >= a.t_from - 1e-9:
@@ -230,8 +241,9 @@ def main():
         ax.legend(fontsize=7)
         fig.tight_layout()
         fig.savefig(a.plot, dpi=120)
-    if a.max is not None and worst > a.max:
-        sys.exit(1)
+    if a.max is not None and max(worst, worst_p) > a.max:
+        sys.exit(f"packed_bed.py: max |dT*| over t >= {a.t_from:g} s (fluid {worst:.4f}, particles {worst_p:.4f}) "
+                 f"exceeds --max {a.max:g}")
 
 
 if __name__ == "__main__":

@@ -8,9 +8,10 @@ analytical solution with tools/packed_bed.py and writes
     wall time, steps, max |dT*| of the fluid and the particles at t >= --from,
   - OUT/work_precision.png: error against wall time (log-log), and error against dz with the observed order,
   - the observed convergence order of the rms errors between successive levels.
-Cells cannot be finer than a particle (3.95 mm): the finest level is 200 cells of 5 mm.
+Cells cannot be finer than a particle (3.95 mm): the finest level is the default, 250 cells of 4 mm (one per
+particle layer); the coarser default levels hold whole layers too (2, 5 and 10 per cell).
 
-Usage: tools/work_precision.py [--np 2] [--levels 25,50,100,200] [--from 2] [--out build/work_precision]
+Usage: tools/work_precision.py [--np 2] [--levels 25,50,125,250] [--from 2] [--out build/work_precision]
 """
 import argparse
 import math
@@ -62,7 +63,7 @@ def run_level(nz, args):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--np", type=int, default=2)
-    ap.add_argument("--levels", default="25,50,100,200")
+    ap.add_argument("--levels", default="25,50,125,250")
     ap.add_argument("--from", dest="t_from", type=float, default=2.0,
                     help="errors over t >= this (the inlet front is a jump the grid smears at first)")
     ap.add_argument("--out", default=os.path.join(ROOT, "build/work_precision"))

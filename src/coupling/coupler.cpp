@@ -109,6 +109,15 @@ Coupler::Stencil Coupler::stencil(const Vec3& x) const {
   return s;
 }
 
+// The weights of every owned particle, once per flow step (positions do not change between deposit and
+// exchange); frozen particles never move and keep theirs.
+void Coupler::update_stencils() {
+  const auto& p = dem_.particles();
+  if (cfg_.particles.frozen && stencils_.size() == p.n_owned()) return;
+  stencils_.resize(p.n_owned());
+  for (size_t i = 0; i < p.n_owned(); ++i) stencils_[i] = stencil(p.x[i]);
+}
+
 template <class F>
 static void for_cells(const AxisWeights* a, F&& f) {
   for (int k = 0; k < a[2].count; ++k)
@@ -130,6 +139,20 @@ static Vec3 grad_p(const AxisWeights* cell, const AxisWeights* face, A& gp_faces
   Vec3 gp{0, 0, 0};
   for (int c = 0; c < 3; ++c) for_faces(cell, face, c, [&](const Int3& f, Real w) { gp[c] += w * gp_faces(f, c); });
   return gp;
+}
+
+// The gas velocity a particle with gas fraction e sees: the faces' superficial velocity eps_f u_f,
+// interpolated and divided by e, i.e. face weights w_f eps_f / e. Where the gas fraction varies across the
+// stencil (at a bed surface the kernel reaches cells with little solids) the volume flux is what is
+// continuous, so a particle in the top layer of a bed sees the bed's own interstitial velocity rather than
+// a blend with the slower gas above; in a uniform bed the weights are w_f. The gas is given the same
+// weights (deposit), so what the particle receives it still loses to round-off.
+template <class F>
+static void for_velocity_faces(const AxisWeights* cell, const AxisWeights* face, int c, const grid::Array3& eps, Real e,
+                               F&& f) {
+  for_faces(cell, face, c, [&](const Int3& x, Real w) {
+    f(x, w * 0.5 * (eps.at(x) + eps.at(grid::shift(x, c, -1))) / e);
+  });
 }
 
 // dp/dx_c on the interior faces of component c, with their ghosts: once per face rather than once per
@@ -161,13 +184,13 @@ void Coupler::reduce_cells(Vec local, Vec global) {
 void Coupler::deposit_volume() {
   const grid::Grid& g = gas_.grid();
   const auto& p = dem_.particles();
+  update_stencils();
   CFD_PETSC(VecSet(cl_, 0));
   {
     DofArray a(cda_, cl_, false);
     for (size_t i = 0; i < p.n_owned(); ++i) {
-      const Stencil s = stencil(p.x[i]);
       const Real V = particles::sphere_volume(p.d[i]);
-      for_cells(s.cell, [&](const Int3& c, Real w) { a(c, 0) += w * V; });
+      for_cells(stencils_[i].cell, [&](const Int3& c, Real w) { a(c, 0) += w * V; });
     }
   }
   reduce_cells(cl_, cg_);
@@ -180,12 +203,16 @@ void Coupler::deposit_volume() {
   gas_.refresh_eps();
 }
 
+// The gas fraction first, then each particle's coefficients at the current gas fraction and the gas state of
+// the step's start; exchange() reads the same gas fraction and weights.
 void Coupler::deposit(Real dt) {
+  deposit_volume();
   const grid::Grid& g = gas_.grid();
   auto& p = dem_.particles();
   const size_t n = p.n_owned();
   c_eff_.assign(n, 0);
   v_ref_.resize(n);
+  e_.resize(n);
   h_eff_.assign(heat_ ? n : 0, 0);
   const bool frozen = cfg_.particles.frozen;
   const bool with_gp = cfg_.coupling.pressure_force && !frozen && drag_ != DragLaw::None;
@@ -202,17 +229,18 @@ void Coupler::deposit(Real dt) {
     if (gas_.energy()) T = std::make_unique<grid::Array3>(g.da(), gas_.T().l, true);
     for (int c = 0; c < 3; ++c) U[c] = std::make_unique<grid::Array3>(g.fda(), gas_.u(c).l, true);
     for (size_t i = 0; i < n; ++i) {
-      const Stencil s = stencil(p.x[i]);
+      const Stencil& s = stencils_[i];
       const Real V = particles::sphere_volume(p.d[i]);
       Real e = 0, r = 0, Tg = 0;
       for_cells(s.cell, [&](const Int3& c, Real w) {
         e += w * eps.at(c);
         r += w * rho.at(c);
         Tg += w * (T ? T->at(c) : gas_.uniform_T());
-        ca(c, 0) += w * V;
       });
+      e_[i] = e;
       Vec3 u{0, 0, 0};
-      for (int c = 0; c < 3; ++c) for_faces(s.cell, s.face, c, [&](const Int3& f, Real w) { u[c] += w * U[c]->at(f); });
+      for (int c = 0; c < 3; ++c)
+        for_velocity_faces(s.cell, s.face, c, eps, e, [&](const Int3& f, Real w) { u[c] += w * U[c]->at(f); });
       Real slip2 = 0;
       for (int c = 0; c < 3; ++c) slip2 += (u[c] - p.v[i][c]) * (u[c] - p.v[i][c]);
       const Real slip = std::sqrt(slip2), mu = pr.mu(Tg);
@@ -235,11 +263,12 @@ void Coupler::deposit(Real dt) {
         }
         c_eff_[i] = ce;
         v_ref_[i] = vr;
-        for (int c = 0; c < 3; ++c)
-          for_faces(s.cell, s.face, c, [&](const Int3& f, Real w) {
-            fa(f, 2 * c) += w * ce;
-            fa(f, 2 * c + 1) += w * ce * vr[c];
-          });
+        // The particle gets ce (sum_f w'_f u_f - v*) with w'_f = w_f eps_f / e: face f loses w'_f ce u_f and
+        // w_f ce v*.
+        for (int c = 0; c < 3; ++c) {
+          for_velocity_faces(s.cell, s.face, c, eps, e, [&](const Int3& f, Real w) { fa(f, 2 * c) += w * ce; });
+          for_faces(s.cell, s.face, c, [&](const Int3& f, Real w) { fa(f, 2 * c + 1) += w * ce * vr[c]; });
+        }
       }
       if (heat_) {
         const Real kg = pr.k(Tg), re = p.d[i] * e * r * slip / mu, prn = mu * pr.cfg.cp / kg;
@@ -253,25 +282,16 @@ void Coupler::deposit(Real dt) {
       }
     }
   }
-  reduce_cells(cl_, cg_);
   const Real Vc = g.cell_volume();
-  {
+  if (heat_) {
+    reduce_cells(cl_, cg_);
     DofArray a(cda_, cg_, true);
-    grid::Array3 eps(g.da(), gas_.eps().l);
-    std::unique_ptr<grid::Array3> H, Q;
-    if (heat_) {
-      H = std::make_unique<grid::Array3>(g.da(), gas_.H().l);
-      Q = std::make_unique<grid::Array3>(g.da(), gas_.Q().l);
-    }
+    grid::Array3 H(g.da(), gas_.H().l), Q(g.da(), gas_.Q().l);
     grid::for_box(g.owned(), [&](const Int3& c) {
-      eps.at(c) = 1 - a(c, 0) / Vc;
-      if (H) {
-        H->at(c) = a(c, 1) / Vc;
-        Q->at(c) = a(c, 2) / Vc;
-      }
+      H.at(c) = a(c, 1) / Vc;
+      Q.at(c) = a(c, 2) / Vc;
     });
   }
-  gas_.refresh_eps();
   if (drag_ != DragLaw::None) {
     CFD_PETSC(VecSet(fg_, 0));
     CFD_PETSC(DMLocalToGlobalBegin(fda6_, fl_, ADD_VALUES, fg_));
@@ -291,7 +311,7 @@ void Coupler::exchange(Real dt) {
   const grid::Grid& g = gas_.grid();
   auto& p = dem_.particles();
   const size_t n = p.n_owned();
-  if (c_eff_.size() != n) throw Error("Coupler::exchange without deposit");
+  if (c_eff_.size() != n || stencils_.size() != n) throw Error("Coupler::exchange without deposit");
   totals_ = ExchangeTotals{};
   const bool with_gp = cfg_.coupling.pressure_force && p.coupled();
   if (with_gp) update_grad_p();
@@ -300,15 +320,16 @@ void Coupler::exchange(Real dt) {
   std::unique_ptr<grid::Array3> T, U[3];
   if (heat_) T = std::make_unique<grid::Array3>(g.da(), gas_.T().l, true);
   for (int c = 0; c < 3; ++c) U[c] = std::make_unique<grid::Array3>(g.fda(), gas_.u(c).l, true);
+  grid::Array3 eps(g.da(), gas_.eps().l, true);
   double loc[7] = {0, 0, 0, 0, 0, 0, 0};
   for (size_t i = 0; i < n; ++i) {
-    const Stencil s = stencil(p.x[i]);
+    const Stencil& s = stencils_[i];
     const Real V = particles::sphere_volume(p.d[i]);
     Vec3 F{0, 0, 0};
     const Vec3 gp = gpf ? grad_p(s.cell, s.face, *gpf) : Vec3{0, 0, 0};
     for (int c = 0; c < 3; ++c) {
       Real u = 0;
-      for_faces(s.cell, s.face, c, [&](const Int3& f, Real w) { u += w * U[c]->at(f); });
+      for_velocity_faces(s.cell, s.face, c, eps, e_[i], [&](const Int3& f, Real w) { u += w * U[c]->at(f); });
       const Real fd = c_eff_[i] * (u - v_ref_[i][c]);
       const Real fp = -V * gp[c];
       F[c] = fd + fp;

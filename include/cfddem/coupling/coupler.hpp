@@ -1,7 +1,8 @@
 // Two-way gas-particle coupling (the paper's eqs. 2, 4 and 6), one flow step at a time:
 //
 //  deposit(dt)  before the gas step: the gas fraction eps from the particle volumes; for each particle the
-//               drag coefficient c = beta V / eps_p and the heat conductance hA (Gunn) at its own gas state;
+//               drag coefficient c = beta V / eps_p and the heat conductance hA (Gunn) at its own gas state
+//               (the gas velocity it sees is the interpolated superficial velocity over its gas fraction);
 //               then c on the faces of each velocity component (implicit -K u + f in the gas momentum) and
 //               hA at cell centres (implicit -H T + Q in the gas energy).
 //  exchange(dt) after the gas step: each particle gets F = c_eff (u - v*) - V grad p with the new gas
@@ -59,6 +60,7 @@ class Coupler {
     AxisWeights face[3];  // face weights of component c along axis c
   };
   Stencil stencil(const Vec3& x) const;
+  void update_stencils();
   void reduce_cells(Vec local, Vec global);
   void update_grad_p();
 
@@ -72,7 +74,8 @@ class Coupler {
   Vec cl_ = nullptr, cg_ = nullptr, fl_ = nullptr, fg_ = nullptr;
   DM fda3_ = nullptr;                  // face pressure gradient, 3 components (pressure_force only)
   Vec gpl_ = nullptr, gpg_ = nullptr;
-  std::vector<Real> c_eff_, h_eff_;  // per owned particle, from deposit to exchange
+  std::vector<Stencil> stencils_;    // per owned particle, each step (frozen particles: once)
+  std::vector<Real> c_eff_, h_eff_, e_;  // per owned particle, from deposit to exchange (e_: gas fraction)  // per owned particle, from deposit to exchange
   std::vector<Vec3> v_ref_;          // the velocity the drag acts against, v* = v + a phi (see lag())
   Real acc_dt_ = 0;                  // time over which ParticleStore::fn has summed (0: nothing yet)
   ExchangeTotals totals_;
