@@ -1,6 +1,6 @@
 find_package(GTest REQUIRED)
 
-add_executable(cfddem_tests mpi_main.cpp unit/test_schema.cpp unit/test_models.cpp unit/test_closures.cpp mpi/test_verification.cpp mpi/test_pressure.cpp mpi/test_dem.cpp mpi/test_coupling.cpp)
+add_executable(cfddem_tests mpi_main.cpp unit/test_schema.cpp unit/test_models.cpp unit/test_closures.cpp mpi/test_verification.cpp mpi/test_pressure.cpp mpi/test_dem.cpp mpi/test_coupling.cpp mpi/test_bubbles.cpp)
 target_link_libraries(cfddem_tests PRIVATE cfddem_app GTest::gtest)
 
 # Every MPI test binary runs at 1, 2 and 4 ranks (4 oversubscribes a 2-core machine).

@@ -128,10 +128,28 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
   if (opt_.write_output) {
     snap_ = std::make_unique<io::SnapshotWriter>(*gas_, cfg_.output.directory, dem_.get());
     mon_ = std::make_unique<diag::Monitors>(*gas_, cfg_.output);
+    if (cfg_.output.bubbles.interval > 0) bubbles_ = std::make_unique<diag::BubbleMonitor>(*gas_, cfg_);
   }
 }
 
 Simulation::~Simulation() = default;
+
+void Simulation::record_bubbles(Real dt) {
+  diag::ParticleHeat ph;
+  if (dem_ && dem_->particles().thermal()) {
+    const auto& p = dem_->particles();
+    const Real tr = bubbles_->reference_temperature();
+    ph.t_max = -1e300;
+    for (size_t i = 0; i < p.n_owned(); ++i) {
+      ph.stored += p.m[i] * p.cp[i] * (p.T[i] - tr);
+      ph.t_max = std::max(ph.t_max, p.T[i]);
+    }
+    CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &ph.stored, 1, MPI_DOUBLE, MPI_SUM, comm_));
+    CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &ph.t_max, 1, MPI_DOUBLE, MPI_MAX, comm_));
+    if (coupler_ && dt > 0) ph.heat_rate = coupler_->totals().heat / dt;
+  }
+  bubbles_->record(t_, ph);
+}
 
 void Simulation::write_checkpoint() {
   io::write_particle_checkpoint(comm_, cfg_.output.directory + "/checkpoint.h5", *dem_, t_, step_);
@@ -162,6 +180,7 @@ RunSummary Simulation::run(Real t_stop) {
   const Real out_dt = cfg_.output.interval, mon_dt = cfg_.output.monitor_interval;
   Real next_out = out_dt > 0 ? t_ + out_dt : 1e300;
   Real next_mon = t_;
+  Real next_bub = t_;
   if (snap_ && step_ == 0) snap_->write(t_, step_);
   double last_progress = w0;
   const char* last_limit = "";
@@ -172,6 +191,10 @@ RunSummary Simulation::run(Real t_stop) {
     if (mon_ && t_ >= next_mon - eps_t) {
       mon_->record(t_, step_, dt);
       next_mon = mon_dt > 0 ? next_mon + mon_dt : t_;
+    }
+    if (bubbles_ && t_ >= next_bub - eps_t) {
+      record_bubbles(dt);
+      next_bub += cfg_.output.bubbles.interval;
     }
     gas::TimeStepLimit lim{cfg_.time.dt, "fixed"};
     if (cfg_.time.dt <= 0) lim = gas_->stable_dt(cfg_.time.cfl, cfg_.time.dt_max);
@@ -207,6 +230,7 @@ RunSummary Simulation::run(Real t_stop) {
     if (coupler_) coupler_->deposit(dt);
     lap(sum.deposit_seconds);
     gas::StepInfo info = gas_->step(t_, dt);
+    if (bubbles_) bubbles_->add(info.flows);
     lap(sum.gas_seconds);
     if (coupler_) coupler_->exchange(dt);
     lap(sum.exchange_seconds);
@@ -242,6 +266,7 @@ RunSummary Simulation::run(Real t_stop) {
     }
   }
   if (mon_) mon_->record(t_, step_, dt);
+  if (bubbles_ && t_ >= next_bub - eps_t) record_bubbles(dt);
   if (snap_ && out_dt <= 0) snap_->write(t_, step_);
   if (snap_ && dem_ && checkpoint_step_ != step_) write_checkpoint();  // unless the last output just wrote it
   sum.t = t_;

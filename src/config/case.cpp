@@ -161,6 +161,10 @@ void declare(Section& s, CaseConfig& cfg) {
       c.require(found, "field", "'" + q.field + "' is not a field; allowed: p, rho, T, eps, u_x, u_y, u_z");
     });
   }, "plane-average profiles, written to profile_<field>_<axis>.csv at each monitor time");
+  Section& bub = out.section("bubbles", "bubble diagnostics and the energy budget, written to bubbles.csv (docs/output.md)");
+  bub.real("interval", cfg.output.bubbles.interval).def(0).ge(0).unit("s").help("time between rows of bubbles.csv; 0: no bubble diagnostics");
+  bub.real("threshold", cfg.output.bubbles.threshold).def(0.85).gt(0).lt(1).help("gas fraction above which a cell belongs to a bubble");
+  bub.real("reference_temperature", cfg.output.bubbles.reference_temperature).def(-1).unit("K").help("temperature the energy budget's enthalpies are counted from; <= 0: initial.temperature");
 
   Section& par = s.section("particles", "the particle phase (soft-sphere DEM); no groups and no file: no particles at all");
   par.text("file", cfg.particles.file).def("").help("HDF5 file to start from: a snapshot (fields_*.h5) or checkpoint.h5 of an earlier run, which also restores the contact history; relative to the working directory; groups are added to it");

@@ -348,7 +348,8 @@ void GasSolver::compute_mass_fluxes() {
 // Energy: eps rho cp (T' - T)/dt + cp sum F (T_f - T_P) = div(eps k_eff grad T) + q + Q - H T'
 // ---------------------------------------------------------------------------------------------------
 
-void GasSolver::solve_energy(Real dt) {
+BoundaryFlows GasSolver::solve_energy(Real dt) {
+  double flows[5] = {0, 0, 0, 0, 0};  // as BoundaryFlows
   const bool tvd_on = cfg_.solver.advection == config::Advection::Tvd;
   const Int3& n = g_.cells();
   const Vec3& h = g_.h();
@@ -405,6 +406,13 @@ void GasSolver::solve_energy(Real dt) {
         const Real sgn = side == 0 ? -1.0 : 1.0;  // outward
         adv += sgn * Ff * (Tf - TP) * inv_h;
         cond -= flux_cond * inv_h;
+        if (boundary) {
+          const FaceKind kind = bc_.at(2 * d + side, P).kind;
+          const int slot = kind == FaceKind::Inlet ? 0 : kind == FaceKind::Outlet ? 1 : 2;
+          const Real A_dt = g_.cell_volume() * inv_h * dt;
+          flows[slot] -= (sgn * Ff * cp * Tf + flux_cond) * A_dt;
+          if (slot < 2) flows[3 + slot] -= sgn * Ff * A_dt;
+        }
       }
     }
     Real src = props_.cfg.heat_source, Himp = 0;
@@ -415,6 +423,8 @@ void GasSolver::solve_energy(Real dt) {
     const Real mcp = m.at(P) * cp;
     Tn.at(P) = (mcp * TP + dt * (-cp * adv + cond + src)) / (mcp + dt * Himp);
   });
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, flows, 5, MPI_DOUBLE, MPI_SUM, g_.comm()));
+  return {flows[0], flows[1], flows[2], flows[3], flows[4]};
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -706,8 +716,9 @@ StepInfo GasSolver::step(Real t, Real dt) {
       }
   }
   update_porous_drag();
+  BoundaryFlows flows;
   if (energy_) {
-    solve_energy(dt);
+    flows = solve_energy(dt);
     T_.update_ghosts(g_.da());
     fill_scalar_ghosts(T_, true);
     update_properties();
@@ -716,6 +727,7 @@ StepInfo GasSolver::step(Real t, Real dt) {
   refresh_velocity();
   update_density();  // the new temperature at the old pressure starts the outer iterations
   StepInfo info = pressure_correction(dt);
+  info.flows = flows;
   store_old_mass();
   ++steps_;
   check_state(t + dt);

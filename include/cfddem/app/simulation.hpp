@@ -4,6 +4,7 @@
 
 #include "cfddem/coupling/coupler.hpp"
 #include "cfddem/dem/dem_solver.hpp"
+#include "cfddem/diag/bubbles.hpp"
 #include "cfddem/diag/monitors.hpp"
 #include "cfddem/io/snapshot.hpp"
 
@@ -52,6 +53,8 @@ class Simulation {
   Real dem_dt_ = 0;  // largest DEM step allowed [s]
   std::unique_ptr<io::SnapshotWriter> snap_;
   std::unique_ptr<diag::Monitors> mon_;
+  std::unique_ptr<diag::BubbleMonitor> bubbles_;
+  void record_bubbles(Real dt);  // collective
   Real t_ = 0;
   Int step_ = 0;
   Int checkpoint_step_ = -1;  // step of the last particle checkpoint

@@ -136,6 +136,11 @@ struct Profile {  // plane averages of a field along an axis
   Int axis = 2;
 };
 
+struct BubblesConfig {
+  Real interval = 0;                // time between rows of bubbles.csv [s]; 0: no bubble diagnostics
+  Real threshold = 0.85;            // gas fraction above which a cell is bubble [-]
+  Real reference_temperature = -1;  // of the energy budget [K]; <= 0: initial.temperature
+};
 struct OutputConfig {
   std::string directory = "out";
   Real interval = 0;          // snapshot interval [s]; 0: only the final state
@@ -143,6 +148,7 @@ struct OutputConfig {
   Real progress_seconds = 5;  // wall seconds between progress lines [s]
   std::vector<PlaneDrop> pressure_drops;
   std::vector<Profile> profiles;
+  BubblesConfig bubbles;
 };
 
 // Particle-phase contact parameters (formulas.md): k_n given, or derived from a collision time.

@@ -24,7 +24,15 @@
 
 namespace cfddem::gas {
 
+// What crossed the domain's faces in one step, summed over ranks: the advected enthalpy cp F T_f (relative
+// to 0 K) plus conduction, and the mass F the energy equation advected, into the domain (negative: out).
+struct BoundaryFlows {
+  Real inlet_heat = 0, outlet_heat = 0, wall_heat = 0;  // [J] (inlet: inlet faces and patches)
+  Real inlet_mass = 0, outlet_mass = 0;                 // [kg]
+};
+
 struct StepInfo {
+  BoundaryFlows flows;    // energy equation only
   Int outer = 0;          // pressure-correction iterations
   Int ksp_its = 0;        // KSP iterations, summed over outer iterations
   Real mass_residual = 0; // final max |R| dt/(eps rho)
@@ -90,7 +98,7 @@ class GasSolver {
   void update_density();
   void store_old_mass();
   void update_porous_drag();
-  void solve_energy(Real dt);
+  BoundaryFlows solve_energy(Real dt);
   void momentum_predictor(Real dt);
   StepInfo pressure_correction(Real dt);
   void compute_mass_fluxes();

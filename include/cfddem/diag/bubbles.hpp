@@ -1,0 +1,61 @@
+// Bubble diagnostics and the energy budget of a fluidized bed (the reference paper's section 4), written to
+// bubbles.csv in the output directory at every output.bubbles.interval:
+//
+//  - bubbles: the connected components (face neighbours) of the cells whose gas fraction exceeds
+//    output.bubbles.threshold, labelled across ranks (find_components). A component that touches the top
+//    of the domain is the freeboard, not a bubble. The bubble is the largest other component.
+//  - its area A = V / D (V its cells' volume, D the domain's depth along y) and the paper's effective
+//    diameter, the diameter of a cylinder of depth D and the same volume: d = sqrt(4 A / pi); its
+//    gas-volume weighted mean temperature, and its centroid;
+//  - the hottest particle and the heat flow from gas to particles in the last flow step;
+//  - the energy budget relative to output.bubbles.reference_temperature T_r: the enthalpy that came in
+//    through the inlets, left through the outlets and came through the walls since the start, and what is
+//    stored in the gas, sum eps rho cp (T - T_r) V, and in the particles, sum m cp (T_p - T_r).
+//    closure = stored - stored at the start - (in - out + walls) must vanish up to the splitting error of
+//    the gas energy equation's advective form.
+#pragma once
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "cfddem/gas/gas_solver.hpp"
+
+namespace cfddem::diag {
+
+// Labels of the cells of mask (owned cells, true: in a component) by connected component, the same on every
+// rank: the smallest global cell index (x fastest) in the component; -1 outside the mask. Label propagation:
+// each rank settles its own box, then ghost labels are exchanged until no label changes anywhere.
+// Collective. Returns the number of exchange rounds.
+int find_components(const grid::Grid& g, const std::vector<char>& mask, std::vector<long long>& label);
+
+struct ParticleHeat {       // summed over ranks by the caller
+  Real stored = 0;          // sum m cp (T_p - T_r) [J]
+  Real t_max = 0;           // hottest particle [K]
+  Real heat_rate = 0;       // gas to particles in the last step [W]
+};
+
+class BubbleMonitor {
+ public:
+  // Collective.
+  BubbleMonitor(gas::GasSolver& gas, const config::CaseConfig& cfg);
+  ~BubbleMonitor();
+  BubbleMonitor(const BubbleMonitor&) = delete;
+  BubbleMonitor& operator=(const BubbleMonitor&) = delete;
+  // Every flow step: what crossed the domain's faces.
+  void add(const gas::BoundaryFlows& f);
+  // Collective: one row of bubbles.csv (rank 0 writes).
+  void record(Real t, const ParticleHeat& p);
+  Real reference_temperature() const { return t_ref_; }
+  std::string path() const { return path_; }
+
+ private:
+  gas::GasSolver& gas_;
+  Real threshold_, t_ref_;
+  std::string path_;
+  std::FILE* f_ = nullptr;
+  gas::BoundaryFlows sum_;  // since the start
+  bool first_ = true;
+  Real stored0_ = 0;
+};
+
+}  // namespace cfddem::diag

@@ -1,0 +1,190 @@
+#include "cfddem/diag/bubbles.hpp"
+
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include "cfddem/core/error.hpp"
+#include "cfddem/core/log.hpp"
+
+namespace cfddem::diag {
+
+using grid::Array3;
+
+int find_components(const grid::Grid& g, const std::vector<char>& mask, std::vector<long long>& label) {
+  const grid::IndexBox& b = g.owned();
+  const Int3& n = g.cells();
+  const Int nx = b.hi[0] - b.lo[0], ny = b.hi[1] - b.lo[1], nz = b.hi[2] - b.lo[2];
+  const size_t count = static_cast<size_t>(nx * ny * nz);
+  if (mask.size() != count) throw Error("find_components: mask is not the size of the rank's box");
+  auto local = [&](const Int3& c) { return static_cast<size_t>(((c[2] - b.lo[2]) * ny + (c[1] - b.lo[1])) * nx + (c[0] - b.lo[0])); };
+  auto global = [&](const Int3& c) { return (static_cast<long long>(c[2]) * n[1] + c[1]) * n[0] + c[0]; };
+  label.assign(count, -1);
+  grid::for_box(b, [&](const Int3& c) {
+    if (mask[local(c)]) label[local(c)] = global(c);
+  });
+  Vec gv, lv;
+  CFD_PETSC(DMGetGlobalVector(g.da(), &gv));
+  CFD_PETSC(DMGetLocalVector(g.da(), &lv));
+  int rounds = 0;
+  for (;;) {
+    ++rounds;
+    {
+      Array3 a(g.da(), gv);
+      grid::for_box(b, [&](const Int3& c) { a.at(c) = static_cast<PetscScalar>(label[local(c)]); });
+    }
+    CFD_PETSC(DMGlobalToLocalBegin(g.da(), gv, INSERT_VALUES, lv));
+    CFD_PETSC(DMGlobalToLocalEnd(g.da(), gv, INSERT_VALUES, lv));
+    int changed = 0;
+    {
+      Array3 ghost(g.da(), lv, true);
+      // Settle this rank's box: sweep, alternating direction, until no label drops.
+      for (bool again = true, forward = true; again; forward = !forward) {
+        again = false;
+        for (size_t s = 0; s < count; ++s) {
+          const size_t q = forward ? s : count - 1 - s;
+          if (label[q] < 0) continue;
+          const Int3 c{b.lo[0] + static_cast<Int>(q) % nx, b.lo[1] + (static_cast<Int>(q) / nx) % ny,
+                       b.lo[2] + static_cast<Int>(q) / (nx * ny)};
+          long long m = label[q];
+          for (int d = 0; d < 3; ++d)
+            for (int side = -1; side <= 1; side += 2) {
+              const Int3 x = grid::shift(c, d, side);
+              if (x[d] < 0 || x[d] >= n[d]) continue;  // outside the domain (periodic wrap ignored)
+              const bool mine = x[d] >= b.lo[d] && x[d] < b.hi[d];
+              const long long l = mine ? label[local(x)] : static_cast<long long>(ghost.at(x));
+              if (l >= 0 && l < m) m = l;
+            }
+          if (m < label[q]) {
+            label[q] = m;
+            again = true;
+            changed = 1;
+          }
+        }
+      }
+    }
+    CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &changed, 1, MPI_INT, MPI_LOR, g.comm()));
+    if (!changed) break;
+  }
+  CFD_PETSC(DMRestoreLocalVector(g.da(), &lv));
+  CFD_PETSC(DMRestoreGlobalVector(g.da(), &gv));
+  return rounds;
+}
+
+namespace {
+constexpr int kStat = 7;  // label, volume, gas volume, gas volume x T, volume x x, volume x z, touches the top
+}
+
+BubbleMonitor::BubbleMonitor(gas::GasSolver& gas, const config::CaseConfig& cfg)
+    : gas_(gas), threshold_(cfg.output.bubbles.threshold),
+      t_ref_(cfg.output.bubbles.reference_temperature > 0 ? cfg.output.bubbles.reference_temperature
+                                                          : cfg.initial.temperature),
+      path_(cfg.output.directory + "/bubbles.csv") {
+  if (!gas.energy()) throw InputError(cfg.file + ": output.bubbles needs the energy equation (gas.energy: true)");
+  int rank = 0;
+  MPI_Comm_rank(gas.grid().comm(), &rank);
+  if (rank != 0) return;
+  f_ = std::fopen(path_.c_str(), "w");
+  if (!f_) throw Error("cannot write " + path_);
+  std::fprintf(f_,
+               "time_s,components,bubble_cells,bubble_area_m2,d_eff_m,T_bubble_K,x_bubble_m,z_bubble_m,Tp_max_K,"
+               "heat_to_particles_W,E_in_J,E_out_J,E_walls_J,E_gas_J,E_particles_J,closure_J\n");
+}
+
+BubbleMonitor::~BubbleMonitor() {
+  if (f_) std::fclose(f_);
+}
+
+void BubbleMonitor::add(const gas::BoundaryFlows& f) {
+  sum_.inlet_heat += f.inlet_heat;
+  sum_.outlet_heat += f.outlet_heat;
+  sum_.wall_heat += f.wall_heat;
+  sum_.inlet_mass += f.inlet_mass;
+  sum_.outlet_mass += f.outlet_mass;
+}
+
+void BubbleMonitor::record(Real t, const ParticleHeat& p) {
+  const grid::Grid& g = gas_.grid();
+  const grid::IndexBox& b = g.owned();
+  const Real V = g.cell_volume(), cp = gas_.props().cfg.cp;
+  Array3 eps(g.da(), gas_.eps().l, true), rho(g.da(), gas_.rho().l, true), T(g.da(), gas_.T().l, true);
+  std::vector<char> mask;
+  Real stored_gas = 0;
+  grid::for_box(b, [&](const Int3& c) {
+    mask.push_back(eps.at(c) > threshold_);
+    stored_gas += eps.at(c) * rho.at(c) * cp * (T.at(c) - t_ref_) * V;
+  });
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &stored_gas, 1, MPI_DOUBLE, MPI_SUM, g.comm()));
+  std::vector<long long> label;
+  find_components(g, mask, label);
+  // Per-component sums over this rank's cells, gathered on rank 0.
+  std::map<long long, std::vector<double>> mine;
+  size_t q = 0;
+  grid::for_box(b, [&](const Int3& c) {
+    const long long l = label[q++];
+    if (l < 0) return;
+    auto& s = mine[l];
+    if (s.empty()) s.assign(kStat, 0.0);
+    s[0] = static_cast<double>(l);
+    s[1] += V;
+    s[2] += eps.at(c) * V;
+    s[3] += eps.at(c) * V * T.at(c);
+    s[4] += V * g.centre(0, c[0]);
+    s[5] += V * g.centre(2, c[2]);
+    if (c[2] == g.cells()[2] - 1) s[6] = 1;
+  });
+  std::vector<double> send;
+  for (auto& [l, s] : mine) send.insert(send.end(), s.begin(), s.end());
+  int rank = 0, size = 1;
+  MPI_Comm_rank(g.comm(), &rank);
+  MPI_Comm_size(g.comm(), &size);
+  int n_send = static_cast<int>(send.size());
+  std::vector<int> counts(rank == 0 ? size : 0), offsets(rank == 0 ? size : 0);
+  CFD_MPI(MPI_Gather(&n_send, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, g.comm()));
+  std::vector<double> all;
+  if (rank == 0) {
+    int total = 0;
+    for (int r = 0; r < size; ++r) {
+      offsets[r] = total;
+      total += counts[r];
+    }
+    all.resize(static_cast<size_t>(total));
+  }
+  CFD_MPI(MPI_Gatherv(send.data(), n_send, MPI_DOUBLE, all.data(), counts.data(), offsets.data(), MPI_DOUBLE, 0,
+                      g.comm()));
+  if (rank != 0) return;
+  std::map<long long, std::vector<double>> comp;
+  for (size_t i = 0; i + kStat <= all.size(); i += kStat) {
+    auto& s = comp[static_cast<long long>(all[i])];
+    if (s.empty()) s.assign(kStat, 0.0);
+    for (int k = 1; k < 6; ++k) s[k] += all[i + k];
+    s[6] = std::max(s[6], all[i + 6]);
+  }
+  const std::vector<double>* best = nullptr;
+  int components = 0;
+  for (auto& [l, s] : comp) {
+    if (s[6] > 0) continue;  // the freeboard
+    ++components;
+    if (!best || s[1] > (*best)[1]) best = &s;
+  }
+  const Real nan = std::numeric_limits<Real>::quiet_NaN();
+  const Real depth = g.size()[1];
+  const Real vol = best ? (*best)[1] : 0, area = vol / depth;
+  const Real d_eff = std::sqrt(4 * area / M_PI);
+  const Real Tb = best ? (*best)[3] / (*best)[2] : nan, xb = best ? (*best)[4] / vol : nan, zb = best ? (*best)[5] / vol : nan;
+  // Enthalpy relative to T_r: cp F T_f - cp T_r F.
+  const Real e_in = sum_.inlet_heat - cp * t_ref_ * sum_.inlet_mass;
+  const Real e_out = -(sum_.outlet_heat - cp * t_ref_ * sum_.outlet_mass);
+  const Real stored = stored_gas + p.stored;
+  if (first_) {
+    stored0_ = stored;
+    first_ = false;
+  }
+  const Real closure = stored - stored0_ - (e_in - e_out + sum_.wall_heat);
+  std::fprintf(f_, "%.6e,%d,%lld,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.9e,%.9e,%.9e,%.9e,%.9e,%.6e\n", t, components,
+               static_cast<long long>(std::llround(vol / V)), area, d_eff, Tb, xb, zb, p.t_max, p.heat_rate, e_in,
+               e_out, sum_.wall_heat, stored_gas, p.stored, closure);
+  std::fflush(f_);
+}
+
+}  // namespace cfddem::diag

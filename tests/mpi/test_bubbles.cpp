@@ -1,0 +1,156 @@
+// Bubble diagnostics: connected components across ranks against a serial flood fill, and the energy budget
+// of a hot jet into a bed against the conservation of energy (the test runs at 1, 2 and 4 ranks).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "cfddem/core/log.hpp"
+#include "cfddem/diag/bubbles.hpp"
+#include "helpers.hpp"
+
+using namespace cfddem;
+
+namespace {
+
+// The same pseudo-random mask on every rank: cell (i, j, k) is in with probability q.
+bool in_mask(long long idx, double q) {
+  std::mt19937_64 r(static_cast<unsigned long long>(idx) * 2654435761ULL + 17);
+  return std::uniform_real_distribution<double>(0, 1)(r) < q;
+}
+
+// Serial reference: flood fill of the whole grid, each component labelled by its smallest index.
+std::vector<long long> flood_fill(const Int3& n, double q) {
+  const long long N = static_cast<long long>(n[0]) * n[1] * n[2];
+  std::vector<long long> lab(static_cast<size_t>(N), -1);
+  for (long long s = 0; s < N; ++s) {
+    if (lab[s] >= 0 || !in_mask(s, q)) continue;
+    std::vector<long long> stack{s};
+    lab[s] = s;  // s is the smallest index of its component: every smaller one was visited before
+    while (!stack.empty()) {
+      const long long c = stack.back();
+      stack.pop_back();
+      const Int3 x{static_cast<Int>(c % n[0]), static_cast<Int>((c / n[0]) % n[1]), static_cast<Int>(c / (n[0] * n[1]))};
+      for (int d = 0; d < 3; ++d)
+        for (int side = -1; side <= 1; side += 2) {
+          Int3 y = x;
+          y[d] += side;
+          if (y[d] < 0 || y[d] >= n[d]) continue;
+          const long long m = (static_cast<long long>(y[2]) * n[1] + y[1]) * n[0] + y[0];
+          if (lab[m] >= 0 || !in_mask(m, q)) continue;
+          lab[m] = s;
+          stack.push_back(m);
+        }
+    }
+  }
+  return lab;
+}
+
+void check_components(const std::string& cells, double q) {
+  auto cfg = test::make_case("domain: {size: [1, 1, 1]}\ngrid: {cells: " + cells + "}\ngas: {energy: false}\ntime: {end: 1}\n");
+  app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
+  const grid::Grid& g = sim.gas().grid();
+  const Int3& n = g.cells();
+  std::vector<char> mask;
+  grid::for_box(g.owned(), [&](const Int3& c) {
+    mask.push_back(in_mask((static_cast<long long>(c[2]) * n[1] + c[1]) * n[0] + c[0], q));
+  });
+  std::vector<long long> label;
+  const int rounds = diag::find_components(g, mask, label);
+  const auto ref = flood_fill(n, q);
+  long long wrong = 0, in = 0;
+  size_t k = 0;
+  grid::for_box(g.owned(), [&](const Int3& c) {
+    const long long idx = (static_cast<long long>(c[2]) * n[1] + c[1]) * n[0] + c[0];
+    wrong += label[k++] != ref[static_cast<size_t>(idx)];
+    in += ref[static_cast<size_t>(idx)] >= 0;
+  });
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &wrong, 1, MPI_LONG_LONG, MPI_SUM, g.comm()));
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &in, 1, MPI_LONG_LONG, MPI_SUM, g.comm()));
+  if (test::rank_of(g.comm()) == 0)
+    std::printf("  components on %s cells, fill %.2f: %lld cells in, %lld labels differ from the flood fill, %d rounds\n",
+                cells.c_str(), q, in, wrong, rounds);
+  EXPECT_GT(in, 0);
+  EXPECT_EQ(wrong, 0);
+}
+
+}  // namespace
+
+// Near the percolation threshold the components are long and snake across the rank boundaries.
+TEST(Bubbles, ComponentsAcrossRanksMatchASerialFloodFill) {
+  check_components("[40, 1, 48]", 0.58);  // pseudo-2-D (site percolation threshold 0.593)
+  check_components("[12, 10, 14]", 0.30);  // 3-D (0.312)
+}
+
+// A 700 K jet into a small bed of moving glass spheres with 300 K background gas and an outlet: the enthalpy
+// stored in gas and particles changes by what came in minus what left (energy budget of bubbles.csv). The
+// gas energy equation advects with the previous step's mass fluxes, so where the mass fluxes change fast
+// (the nozzle switching off, hot gas cooling and contracting) the budget is off at first order in dt: the
+// largest |closure| over the run was 1.3e-4 of the injected enthalpy at dt = 1e-4 s (at 2e-4, 1e-4 and
+// 5e-5 s the final closure was 3.4e-4, 2.0e-4 and 1.1e-4 J of 5.78 J).
+TEST(Bubbles, EnergyBudgetOfAHotJetIntoABedCloses) {
+  const std::string dir = "out/test_bubbles_budget";
+  auto cfg = test::make_case(format(R"(
+gravity: [0, 0, -9.81]
+domain: {size: [0.06, 0.006, 0.09]}
+grid: {cells: [12, 1, 18]}
+gas:
+  viscosity: {model: sutherland, value: 1.716e-5, S: 110.4}
+  conductivity: {model: sutherland, value: 0.0241, S: 194}
+initial: {temperature: 300, velocity: [0, 0, 0.6]}
+boundaries:
+  x_min: {type: wall, slip: no_slip}
+  x_max: {type: wall, slip: no_slip}
+  y_min: {type: wall, slip: free_slip}
+  y_max: {type: wall, slip: free_slip}
+  z_min:
+    type: inlet
+    velocity: 0.6
+    temperature: 300
+    patches:
+      - {min: [0.025, 0], max: [0.035, 0.006], mass_flux: 8, temperature: 700, start: 0, end: 0.03}
+  z_max: {type: outlet, pressure: 101325, temperature: 300}
+time: {end: 0.04, dt: 1.0e-4}
+particles:
+  groups:
+    - {diameter: 0.001, density: 2526, heat_capacity: 840, temperature: 300, insert: random,
+       region: {min: [0, 0, 0], max: [0.06, 0.006, 0.025]}, solids_fraction: 0.25, seed: 4}
+  contact: {k_n: 2000, e_n: 0.97, beta_0: 0.33, mu_f: 0.1}
+coupling: {drag: gidaspow, heat: gunn}
+output:
+  directory: %s
+  progress_seconds: 1e9
+  bubbles: {interval: 0.005}
+)", dir.c_str()));
+  {
+    app::Simulation sim(PETSC_COMM_WORLD, cfg, app::RunOptions{true, false});
+    sim.run();
+  }
+  if (test::rank_of(PETSC_COMM_WORLD) != 0) return;
+  std::ifstream f(dir + "/bubbles.csv");
+  ASSERT_TRUE(f.good());
+  std::string line;
+  std::getline(f, line);  // header
+  int rows = 0;
+  double worst = 0, e_in_last = 0, tp_max = 0;
+  while (std::getline(f, line)) {
+    std::vector<double> v;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) v.push_back(std::stod(x));
+    ASSERT_EQ(v.size(), 16u);
+    ++rows;
+    worst = std::max(worst, std::fabs(v[15]));  // closure_J
+    e_in_last = v[10];                          // E_in_J
+    tp_max = std::max(tp_max, v[8]);            // Tp_max_K
+  }
+  std::printf("  energy budget: %d rows, injected %.4e J above 300 K, largest |closure| %.3e J (%.2e of it), "
+              "hottest particle %.2f K\n", rows, e_in_last, worst, worst / e_in_last, tp_max);
+  EXPECT_EQ(rows, 9);
+  EXPECT_GT(e_in_last, 0);
+  EXPECT_LT(worst, 3e-4 * e_in_last);
+  EXPECT_GT(tp_max, 300);  // the particles took heat
+  EXPECT_LT(tp_max, 700);
+}
