@@ -32,6 +32,10 @@ add_test(NAME cli_check_resolved COMMAND cfddem --check ${PROJECT_SOURCE_DIR}/ca
 set_tests_properties(cli_check_resolved PROPERTIES PASS_REGULAR_EXPRESSION "cfl: 0.5")
 add_test(NAME docs_case_format_current
          COMMAND sh -c "$<TARGET_FILE:cfddem> --schema | diff -u ${PROJECT_SOURCE_DIR}/docs/case-format.md -")
+add_test(NAME bubble_cases_current COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/bubble_cases.py --check)
+# every bubble case is a valid case file
+add_test(NAME bubble_cases_valid
+         COMMAND sh -c "for f in ${PROJECT_SOURCE_DIR}/cases/bubble/*.yaml; do $<TARGET_FILE:cfddem> --check $f > /dev/null || exit 1; done")
 add_test(NAME output_xdmf_readback
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/check_output.py $<TARGET_FILE:cfddem> ${CMAKE_CURRENT_BINARY_DIR}/xdmf_case)
 set_tests_properties(output_xdmf_readback PROPERTIES

@@ -104,7 +104,7 @@ Coupler::Stencil Coupler::stencil(const Vec3& x) const {
   Stencil s;
   for (int d = 0; d < 3; ++d) {
     s.cell[d] = kernel_.cells(d, x[d]);
-    s.face[d] = kernel_.faces(d, x[d]);
+    s.face[d] = kernel_.faces(d, s.cell[d]);
   }
   return s;
 }

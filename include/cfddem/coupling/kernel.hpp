@@ -44,12 +44,14 @@ class Kernel {
     const Int last = std::min<Int>(n_[d] - 1, own + 1);
     a.count = static_cast<int>(last - a.first + 1);
     const Real hi = lo_[d] + n_[d] * h_[d], b = b_[d];
+    // the mirror images across the domain faces matter only within b of a face
     const Real img[3] = {x, 2 * lo_[d] - x, 2 * hi - x};
+    const int images = x - lo_[d] < b || hi - x < b ? 3 : 1;
     Real sum = 0;
     for (int k = 0; k < a.count; ++k) {
       const Real f0 = lo_[d] + (a.first + k) * h_[d], f1 = f0 + h_[d];
       Real w = 0;
-      for (Real xi : img) w += cdf((f1 - xi) / b) - cdf((f0 - xi) / b);
+      for (int m = 0; m < images; ++m) w += cdf((f1 - img[m]) / b) - cdf((f0 - img[m]) / b);
       a.w[k] = w;
       sum += w;
     }
@@ -58,8 +60,10 @@ class Kernel {
   }
 
   // Interior faces of direction d (1..n_d-1) with their weights; count 0 if there are none.
-  AxisWeights faces(int d, Real x) const {
-    AxisWeights a, c = cells(d, x);
+  AxisWeights faces(int d, Real x) const { return faces(d, cells(d, x)); }
+  // The same from the particle's cell weights along d.
+  AxisWeights faces(int d, const AxisWeights& c) const {
+    AxisWeights a;
     Real sum = 0;
     for (Int j = std::max<Int>(1, c.first); j <= std::min<Int>(n_[d] - 1, c.first + c.count); ++j) {
       const Real wm = j - 1 >= c.first && j - 1 < c.first + c.count ? c.w[j - 1 - c.first] : 0;

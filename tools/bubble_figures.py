@@ -1,0 +1,196 @@
+#!/usr/bin/python3
+"""Figures of the bubble-injection study (the reference paper's Figs. 2-6) from cfddem output directories.
+
+  /usr/bin/python3 tools/bubble_figures.py RUN [RUN ...] [--out DIR] [--snapshots RUN] [--times 0.05,...]
+      [--at 0.3]
+
+Each RUN is an output directory of a bubble case (fields_*.h5, fields.xdmf, bubbles.csv); its label is
+the directory's name (e.g. 3mm_700K). Writes into --out (default: the first RUN):
+  fig2_snapshots.png  gas temperature with the particles at --times, one colour scale per snapshot
+                      (as the paper's Fig. 2), for --snapshots (default: the first RUN)
+  fig3_velocity.png   gas temperature and gas velocity vectors at --at (Fig. 3), same run
+  fig4_bubbles.png    every run at --at on one temperature scale (Fig. 4)
+  fig5_diameter.png   effective bubble diameter against time (Fig. 5)
+  fig6_temperature.png mean gas temperature in the bubble against time (Fig. 6)
+Snapshots are taken at the output time nearest to each requested one (their actual time is in the titles).
+"""
+import argparse
+import csv
+import glob
+import os
+import re
+import sys
+
+import h5py
+import numpy as np
+
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def grid_of(run):
+    """(origin, spacing) in x, y, z from fields.xdmf."""
+    text = open(os.path.join(run, "fields.xdmf")).read()
+    items = re.findall(r'<DataItem Dimensions="3"[^>]*>([^<]+)</DataItem>', text)
+    if len(items) < 2:
+        sys.exit(f"bubble_figures.py: no grid geometry in {run}/fields.xdmf")
+    o = [float(v) for v in items[0].split()][::-1]
+    h = [float(v) for v in items[1].split()][::-1]
+    return np.array(o), np.array(h)
+
+
+def snapshots(run):
+    out = []
+    for fn in sorted(glob.glob(os.path.join(run, "fields_*.h5"))):
+        with h5py.File(fn, "r") as f:
+            out.append((float(f.attrs["time"]), fn))
+    if not out:
+        sys.exit(f"bubble_figures.py: no fields_*.h5 in {run}")
+    return out
+
+
+def nearest(run, t):
+    return min(snapshots(run), key=lambda s: abs(s[0] - t))
+
+
+def load(fn):
+    with h5py.File(fn, "r") as f:
+        d = {k: f[k][...] for k in ("T", "eps", "velocity")}
+        d["time"] = float(f.attrs["time"])
+        if "particles/position" in f:
+            d["xp"] = f["particles/position"][...]
+            d["Tp"] = f["particles/temperature"][...] if "particles/temperature" in f else None
+            d["dp"] = f["particles/diameter"][...]
+    return d
+
+
+def read_csv(run):
+    path = os.path.join(run, "bubbles.csv")
+    if not os.path.exists(path):
+        sys.exit(f"bubble_figures.py: no bubbles.csv in {run} (does the case set output.bubbles.interval?)")
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+def field_plot(ax, run, d, vmin, vmax, particles=True, cmap="inferno"):
+    o, h = grid_of(run)
+    T = d["T"][:, 0, :] if d["T"].shape[1] == 1 else d["T"].mean(axis=1)
+    nz, nx = T.shape
+    ext = [o[0], o[0] + nx * h[0], o[2], o[2] + nz * h[2]]
+    im = ax.imshow(T, origin="lower", extent=ext, vmin=vmin, vmax=vmax, cmap=cmap, interpolation="nearest")
+    if particles and "xp" in d:
+        c = d["Tp"] if d["Tp"] is not None else "0.7"
+        ax.scatter(d["xp"][:, 0], d["xp"][:, 2], s=0.15, c=c, cmap=cmap, vmin=vmin, vmax=vmax, linewidths=0)
+    ax.set_aspect("equal")
+    ax.set_xlim(ext[0], ext[1])
+    ax.set_ylim(ext[2], ext[3])
+    return im, ext
+
+
+def fig2(run, times, out):
+    fig, axes = plt.subplots(1, len(times), figsize=(2.3 * len(times), 4.6))
+    for ax, t in zip(np.atleast_1d(axes), times):
+        _, fn = nearest(run, t)
+        d = load(fn)
+        lo = 300.0 if d["T"].min() > 299 else float(d["T"].min())
+        hi = max(float(d["T"].max()), lo + 1.0)
+        im, _ = field_plot(ax, run, d, lo, hi)
+        ax.set_title(f"t = {d['time']:.3f} s", fontsize=9)
+        ax.tick_params(labelsize=6)
+        cb = fig.colorbar(im, ax=ax, orientation="horizontal", pad=0.06, fraction=0.05)
+        cb.ax.tick_params(labelsize=6)
+        cb.set_label("T [K]", fontsize=7)
+    fig.suptitle(f"{os.path.basename(os.path.normpath(run))}: gas and particle temperature "
+                 "(own scale per snapshot)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=140)
+    plt.close(fig)
+
+
+def fig3(run, t, out):
+    _, fn = nearest(run, t)
+    d = load(fn)
+    fig, ax = plt.subplots(figsize=(5, 6))
+    lo, hi = 300.0, max(float(d["T"].max()), 301.0)
+    im, ext = field_plot(ax, run, d, lo, hi, particles=False)
+    o, h = grid_of(run)
+    v = d["velocity"][:, 0, :, :] if d["velocity"].shape[1] == 1 else d["velocity"].mean(axis=1)
+    nz, nx = v.shape[:2]
+    X, Z = np.meshgrid(o[0] + (np.arange(nx) + 0.5) * h[0], o[2] + (np.arange(nz) + 0.5) * h[2])
+    step = max(1, nx // 30)
+    ax.quiver(X[::step, ::step], Z[::step, ::step], v[::step, ::step, 0], v[::step, ::step, 2], color="c",
+              scale_units="xy", angles="xy", scale=None, width=0.003)
+    eps = d["eps"][:, 0, :] if d["eps"].shape[1] == 1 else d["eps"].mean(axis=1)
+    ax.contour(X, Z, eps, levels=[0.85], colors="w", linewidths=0.8)
+    fig.colorbar(im, ax=ax, label="gas temperature [K]")
+    ax.set_title(f"{os.path.basename(os.path.normpath(run))}, t = {d['time']:.3f} s: T, gas velocity, "
+                 "eps = 0.85 (white)", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=140)
+    plt.close(fig)
+
+
+def fig4(runs, t, out):
+    data = [(run, load(nearest(run, t)[1])) for run in runs]
+    hi = max(float(d["T"].max()) for _, d in data)
+    fig, axes = plt.subplots(1, len(runs), figsize=(2.6 * len(runs), 4.4), squeeze=False)
+    for ax, (run, d) in zip(axes[0], data):
+        im, _ = field_plot(ax, run, d, 300.0, max(hi, 301.0))
+        ax.set_title(f"{os.path.basename(os.path.normpath(run))}\nt = {d['time']:.3f} s", fontsize=8)
+        ax.tick_params(labelsize=6)
+    fig.colorbar(im, ax=list(axes[0]), label="T [K] (one scale)", shrink=0.8)
+    fig.savefig(out, dpi=140)
+    plt.close(fig)
+
+
+def fig56(runs, out5, out6):
+    f5, a5 = plt.subplots(figsize=(6, 4))
+    f6, a6 = plt.subplots(figsize=(6, 4))
+    for run in runs:
+        c = read_csv(run)
+        lab = os.path.basename(os.path.normpath(run))
+        a5.plot(c["time_s"], 100 * c["d_eff_m"], "-", label=lab)
+        a6.plot(c["time_s"], c["T_bubble_K"], "-", label=lab)
+    for a in (a5, a6):
+        a.axvline(0.18, color="0.6", ls=":", lw=0.8)
+        a.set_xlabel("t [s]")
+        a.grid(True, lw=0.3)
+        a.legend(fontsize=7)
+    a5.set_ylabel("effective bubble diameter [cm]")
+    a5.set_title("bubble size (injection ends at 0.18 s)", fontsize=9)
+    a6.set_ylabel("mean gas temperature in the bubble [K]")
+    a6.set_title("bubble temperature (injection ends at 0.18 s)", fontsize=9)
+    f5.tight_layout()
+    f6.tight_layout()
+    f5.savefig(out5, dpi=140)
+    f6.savefig(out6, dpi=140)
+    plt.close(f5)
+    plt.close(f6)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("runs", nargs="+")
+    ap.add_argument("--out")
+    ap.add_argument("--snapshots", help="run for Figs. 2 and 3 (default: the first)")
+    ap.add_argument("--times", default="0.05,0.1,0.15,0.2,0.3,0.6", help="snapshot times of Fig. 2 [s]")
+    ap.add_argument("--at", type=float, default=0.3, help="time of Figs. 3 and 4 [s]")
+    a = ap.parse_args()
+    out = a.out or a.runs[0]
+    os.makedirs(out, exist_ok=True)
+    snap = a.snapshots or a.runs[0]
+    times = [float(v) for v in a.times.split(",")]
+    last = snapshots(snap)[-1][0]
+    times = [t for t in times if t <= last + 1e-9] or [last]
+    fig2(snap, times, os.path.join(out, "fig2_snapshots.png"))
+    fig3(snap, a.at, os.path.join(out, "fig3_velocity.png"))
+    fig4(a.runs, a.at, os.path.join(out, "fig4_bubbles.png"))
+    fig56(a.runs, os.path.join(out, "fig5_diameter.png"), os.path.join(out, "fig6_temperature.png"))
+    print(f"wrote {out}/fig2_snapshots.png, fig3_velocity.png, fig4_bubbles.png, fig5_diameter.png, "
+          f"fig6_temperature.png")
+
+
+if __name__ == "__main__":
+    main()
