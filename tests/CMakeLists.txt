@@ -1,6 +1,6 @@
 find_package(GTest REQUIRED)
 
-add_executable(cfddem_tests mpi_main.cpp unit/test_schema.cpp unit/test_models.cpp unit/test_closures.cpp mpi/test_verification.cpp mpi/test_pressure.cpp mpi/test_dem.cpp mpi/test_coupling.cpp mpi/test_bubbles.cpp)
+add_executable(cfddem_tests mpi_main.cpp unit/test_schema.cpp unit/test_models.cpp unit/test_closures.cpp mpi/test_verification.cpp mpi/test_pressure.cpp mpi/test_dem.cpp mpi/test_coupling.cpp mpi/test_bubbles.cpp mpi/test_stability.cpp)
 target_link_libraries(cfddem_tests PRIVATE cfddem_app GTest::gtest)
 
 # Every MPI test binary runs at 1, 2 and 4 ranks (4 oversubscribes a 2-core machine).
@@ -70,3 +70,11 @@ add_test(NAME minimum_fluidization_np2
          COMMAND sh -c "rm -rf out/minimum_fluidization && ${MPIEXEC_EXECUTABLE} -np 2 --oversubscribe $<TARGET_FILE:cfddem> ${PROJECT_SOURCE_DIR}/cases/minimum_fluidization/case.yaml && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/min_fluidization.py out/minimum_fluidization ${PROJECT_SOURCE_DIR}/cases/minimum_fluidization/case.yaml --plateau-tol 0.03"
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(minimum_fluidization_np2 PROPERTIES ENVIRONMENT "${_mpi_env}" PROCESSORS 2 TIMEOUT 2400)
+
+# A run that breaks down stops with the step, the place and the quantity, and leaves its earlier snapshots
+# intact (issue 5's stability requirement).
+add_test(NAME breakdown_message_and_intact_output
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_breakdown.py ${MPIEXEC_EXECUTABLE} $<TARGET_FILE:cfddem>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data/breakdown.yaml out/breakdown)
+set_tests_properties(breakdown_message_and_intact_output PROPERTIES ENVIRONMENT "${_mpi_env}"
+                     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

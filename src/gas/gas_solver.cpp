@@ -721,20 +721,43 @@ StepInfo GasSolver::step(Real t, Real dt) {
     flows = solve_energy(dt);
     T_.update_ghosts(g_.da());
     fill_scalar_ghosts(T_, true);
+    check_state(t + dt, steps_ + 1, "after the energy equation");  // before a bad T reaches the pressure solve
     update_properties();
   }
   momentum_predictor(dt);
+  check_velocity(t + dt, steps_ + 1);
   refresh_velocity();
   update_density();  // the new temperature at the old pressure starts the outer iterations
-  StepInfo info = pressure_correction(dt);
+  StepInfo info;
+  try {
+    info = pressure_correction(dt);
+  } catch (const BreakdownError& e) {  // raised on every rank alike
+    throw BreakdownError(format("gas breakdown at step %d, t = %.6e s: %s", static_cast<int>(steps_ + 1), t + dt, e.what()));
+  }
   info.flows = flows;
   store_old_mass();
   ++steps_;
-  check_state(t + dt);
+  check_state(t + dt, steps_, "at the end of the step");
   return info;
 }
 
-void GasSolver::check_state(Real t) const {
+// The first rank (in rank order) with a message describes the breakdown; every rank throws it.
+void GasSolver::fail_if_any(const std::string& local) const {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(g_.comm(), &rank);
+  MPI_Comm_size(g_.comm(), &size);
+  int bad = local.empty() ? size : rank, first = size;
+  CFD_MPI(MPI_Allreduce(&bad, &first, 1, MPI_INT, MPI_MIN, g_.comm()));
+  if (first == size) return;
+  std::string msg = rank == first ? local : std::string();
+  int len = static_cast<int>(msg.size());
+  CFD_MPI(MPI_Bcast(&len, 1, MPI_INT, first, g_.comm()));
+  msg.resize(static_cast<size_t>(len));
+  CFD_MPI(MPI_Bcast(msg.data(), len, MPI_CHAR, first, g_.comm()));
+  throw BreakdownError(msg);
+}
+
+void GasSolver::check_state(Real t, Int step, const char* stage) const {
   Array3 p(g_.da(), p_.l, true), rho(g_.da(), rho_.l, true);
   std::unique_ptr<Array3> T;
   if (energy_) T = std::make_unique<Array3>(g_.da(), T_.l, true);
@@ -747,23 +770,31 @@ void GasSolver::check_state(Real t) const {
     else if (T && !(T->at(c) > 0 && std::isfinite(T->at(c)))) what = format("temperature is %g K", T->at(c));
     if (!what.empty()) where = c;
   });
-  int rank = 0, size = 1;
+  int rank = 0;
   MPI_Comm_rank(g_.comm(), &rank);
-  MPI_Comm_size(g_.comm(), &size);
-  int bad = what.empty() ? size : rank, first = size;
-  CFD_MPI(MPI_Allreduce(&bad, &first, 1, MPI_INT, MPI_MIN, g_.comm()));
-  if (first == size) return;
-  std::string msg;
-  if (rank == first)
-    msg = format("gas breakdown at step %d, t = %.6e s, cell (%d, %d, %d) at (%.4g, %.4g, %.4g) m on rank %d: %s",
-                 static_cast<int>(steps_), t, static_cast<int>(where[0]), static_cast<int>(where[1]),
-                 static_cast<int>(where[2]), g_.centre(0, where[0]), g_.centre(1, where[1]),
-                 g_.centre(2, where[2]), rank, what.c_str());
-  int len = static_cast<int>(msg.size());
-  CFD_MPI(MPI_Bcast(&len, 1, MPI_INT, first, g_.comm()));
-  msg.resize(static_cast<size_t>(len));
-  CFD_MPI(MPI_Bcast(msg.data(), len, MPI_CHAR, first, g_.comm()));
-  throw BreakdownError(msg);
+  fail_if_any(what.empty() ? what
+                           : format("gas breakdown at step %d (%s), t = %.6e s, cell (%d, %d, %d) at (%.4g, %.4g, "
+                                    "%.4g) m on rank %d: %s",
+                                    static_cast<int>(step), stage, t, static_cast<int>(where[0]),
+                                    static_cast<int>(where[1]), static_cast<int>(where[2]), g_.centre(0, where[0]),
+                                    g_.centre(1, where[1]), g_.centre(2, where[2]), rank, what.c_str()));
+}
+
+void GasSolver::check_velocity(Real t, Int step) const {
+  std::string what;
+  for (int c = 0; c < 3 && what.empty(); ++c) {
+    Array3 u(g_.fda(), u_[c].l, true);
+    for_box(g_.face_owned(c), [&](const Int3& x) {
+      if (!what.empty() || std::isfinite(u.at(x))) return;
+      Vec3 pos{g_.centre(0, x[0]), g_.centre(1, x[1]), g_.centre(2, x[2])};
+      pos[c] -= 0.5 * g_.h()[c];
+      what = format("gas breakdown at step %d (momentum predictor), t = %.6e s, face (%d, %d, %d) of u_%c at (%.4g, "
+                    "%.4g, %.4g) m: the velocity is %g",
+                    static_cast<int>(step), t, static_cast<int>(x[0]), static_cast<int>(x[1]), static_cast<int>(x[2]),
+                    "xyz"[c], pos[0], pos[1], pos[2], u.at(x));
+    });
+  }
+  fail_if_any(what);
 }
 
 TimeStepLimit GasSolver::stable_dt(Real cfl, Real dt_max) const {

@@ -105,7 +105,9 @@ class GasSolver {
   Real continuity_residual(Real dt, bool fill_rhs);  // max |R| dt/(eps rho), collective
   void assemble_pressure(Real dt);
   void correct(Real dt);
-  void check_state(Real t) const;
+  void check_state(Real t, Int step, const char* stage) const;  // collective; throws BreakdownError
+  void check_velocity(Real t, Int step) const;                    // the same for the face velocities
+  void fail_if_any(const std::string& local) const;              // collective: throws the first rank's message
 
   const grid::Grid& g_;
   const config::CaseConfig& cfg_;

@@ -1,0 +1,159 @@
+// Stability on the bubble study's hard cases (issue 5): the 900 K jet, small particles whose drag and heat
+// exchange are stiff at the flow time step, and a dense bed with stiff contacts. None may produce a NaN, a
+// non-positive density or a temperature outside the range of the inputs (runs at 1, 2 and 4 ranks).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "cfddem/core/log.hpp"
+#include "helpers.hpp"
+
+using namespace cfddem;
+
+namespace {
+
+struct Range {
+  double lo = std::numeric_limits<double>::infinity(), hi = -std::numeric_limits<double>::infinity();
+  bool finite = true;
+  void add(double v) {
+    finite = finite && std::isfinite(v);
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  void reduce(MPI_Comm c) {
+    int f = finite;
+    CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &lo, 1, MPI_DOUBLE, MPI_MIN, c));
+    CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &hi, 1, MPI_DOUBLE, MPI_MAX, c));
+    CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &f, 1, MPI_INT, MPI_LAND, c));
+    finite = f;
+  }
+};
+
+struct State {
+  Range Tg, rho, Tp, v;
+};
+
+State state_of(app::Simulation& sim) {
+  State s;
+  const grid::Grid& g = sim.gas().grid();
+  grid::Array3 rho(g.da(), sim.gas().rho().l, true);
+  std::unique_ptr<grid::Array3> T;
+  if (sim.gas().energy()) T = std::make_unique<grid::Array3>(g.da(), sim.gas().T().l, true);
+  grid::for_box(g.owned(), [&](const Int3& c) {
+    s.rho.add(rho.at(c));
+    if (T) s.Tg.add(T->at(c));
+  });
+  if (sim.dem()) {
+    const auto& p = sim.dem()->particles();
+    for (size_t i = 0; i < p.n_owned(); ++i) {
+      if (p.thermal()) s.Tp.add(p.T[i]);
+      s.v.add(std::sqrt(p.v[i][0] * p.v[i][0] + p.v[i][1] * p.v[i][1] + p.v[i][2] * p.v[i][2]));
+    }
+  }
+  for (Range* r : {&s.Tg, &s.rho, &s.Tp, &s.v}) r->reduce(g.comm());
+  return s;
+}
+
+// Runs the case in chunks of `every` seconds, checking the state after each; returns the widest ranges.
+State run_checked(app::Simulation& sim, double t_end, double every) {
+  State w;
+  for (double t = every; t <= t_end + 1e-12; t += every) {
+    sim.run(t);
+    const State s = state_of(sim);
+    for (auto [a, b] : {std::pair{&w.Tg, &s.Tg}, {&w.rho, &s.rho}, {&w.Tp, &s.Tp}, {&w.v, &s.v}}) {
+      a->lo = std::min(a->lo, b->lo);
+      a->hi = std::max(a->hi, b->hi);
+      a->finite = a->finite && b->finite;
+    }
+  }
+  return w;
+}
+
+void report(const char* what, const State& s) {
+  if (test::rank_of(PETSC_COMM_WORLD) == 0)
+    std::printf("  %s: gas T [%.3f, %.3f] K, rho [%.4f, %.4f] kg/m3, particle T [%.3f, %.3f] K, |v_p| <= %.3f m/s\n",
+                what, s.Tg.lo, s.Tg.hi, s.rho.lo, s.rho.hi, s.Tp.lo, s.Tp.hi, s.v.hi);
+}
+
+// A pseudo-2-D bed of glass spheres at 300 K in air at 300 K, background inflow at T_bg and a central nozzle.
+// jet_end 1e-6: no jet (off before the first step ends).
+std::string jet_bed(double d, double u_bg, double T_bg, double T_jet, double jet_end, double k_n, const std::string& time) {
+  return format(R"(
+gravity: [0, 0, -9.81]
+domain: {size: [0.07, %g, 0.14]}
+grid: {cells: [10, 1, 20], ranks: [0, 1, 1]}
+gas:
+  viscosity: {model: sutherland, value: 1.716e-5, S: 110.4}
+  conductivity: {model: sutherland, value: 0.0241, S: 194}
+initial: {temperature: 300, velocity: [0, 0, %g]}
+boundaries:
+  x_min: {type: wall, slip: no_slip}
+  x_max: {type: wall, slip: no_slip}
+  y_min: {type: wall, slip: free_slip}
+  y_max: {type: wall, slip: free_slip}
+  z_min:
+    type: inlet
+    velocity: %g
+    temperature: %g
+    patches:
+      - {min: [0.028, 0], max: [0.042, 1], mass_flux: 17.55, temperature: %g, start: 0, end: %g}
+  z_max: {type: outlet, pressure: 101325, temperature: 300}
+time: %s
+particles:
+  groups:
+    - {diameter: %g, density: 2526, heat_capacity: 840, temperature: 300, insert: random,
+       region: {min: [0, 0, 0], max: [0.07, %g, %g]}, solids_fraction: 0.25, seed: 5}
+  contact: {k_n: %g, e_n: 0.97, beta_0: 0.33, mu_f: 0.1}
+  dt_fraction: 0.1
+coupling: {drag: gidaspow, heat: gunn}
+)", 4 * d, u_bg, u_bg, T_bg, T_jet, jet_end, time.c_str(), d, 4 * d, d < 0.002 ? 0.03 : 0.06, k_n);
+}
+
+}  // namespace
+
+// The paper's hottest jet: 900 K air at 17.55 kg/m2s enters at about 45 m/s (rho 0.39 kg/m3), 3 mm glass.
+TEST(Stability, NineHundredKelvinJetIntoABed) {
+  auto cfg = test::make_case(jet_bed(0.003, 1.45, 300, 900, 1, 1e4, "{end: 0.03, cfl: 0.5, dt_max: 1.0e-4}"));
+  app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
+  const State s = run_checked(sim, 0.03, 0.005);
+  report("900 K jet, 3 mm", s);
+  EXPECT_TRUE(s.Tg.finite && s.rho.finite && s.Tp.finite && s.v.finite);
+  EXPECT_GT(s.rho.lo, 0);
+  EXPECT_GE(s.Tg.lo, 300 - 1e-6);
+  EXPECT_LE(s.Tg.hi, 900 + 1e-6);
+  EXPECT_GE(s.Tp.lo, 300 - 1e-9);
+  EXPECT_LE(s.Tp.hi, 900);
+  EXPECT_GT(s.Tg.hi, 800);  // the jet is in
+}
+
+// 1 mm particles fluidized by 700 K air at the flow step the CFL limit gives without a jet (about 2e-3 s):
+// the gas-particle heat exchange relaxes the gas in about 5e-4 s and the drag its momentum in about 2e-4 s,
+// so both are stiff at this step, and only their implicit treatment keeps temperatures in [300, 700] K.
+TEST(Stability, SmallParticlesWithStiffExchangeAtTheFlowStep) {
+  auto cfg = test::make_case(jet_bed(0.001, 0.65, 700, 700, 1e-6, 1e4, "{end: 0.03, cfl: 0.5, dt_max: 2.0e-3}"));
+  app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
+  const State s = run_checked(sim, 0.03, 0.005);
+  report("1 mm, 700 K background", s);
+  EXPECT_TRUE(s.Tg.finite && s.rho.finite && s.Tp.finite && s.v.finite);
+  EXPECT_GT(s.rho.lo, 0);
+  EXPECT_GE(s.Tg.lo, 300 - 1e-6);
+  EXPECT_LE(s.Tg.hi, 700 + 1e-6);
+  EXPECT_GE(s.Tp.lo, 300 - 1e-9);
+  EXPECT_LE(s.Tp.hi, 700);
+  EXPECT_GT(s.Tp.hi, 300.5);  // the bed is being heated (from the bottom, 1 K in 0.03 s)
+}
+
+// A dense bed with contacts 100 times stiffer than the bubble cases' (k_n = 1e6 N/m, collision time 1.3e-5 s
+// for 3 mm): it settles without gaining energy; the particles stay slower than free fall from the bed's top.
+TEST(Stability, DenseBedWithStiffContacts) {
+  auto cfg = test::make_case(jet_bed(0.003, 1.0, 300, 300, 1e-6, 1e6, "{end: 0.03, cfl: 0.5, dt_max: 1.0e-4}"));
+  app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
+  const State s = run_checked(sim, 0.03, 0.005);
+  report("dense bed, k_n 1e6 N/m", s);
+  EXPECT_TRUE(s.Tg.finite && s.rho.finite && s.Tp.finite && s.v.finite);
+  EXPECT_GT(s.rho.lo, 0);
+  EXPECT_LT(s.v.hi, std::sqrt(2 * 9.81 * 0.06) + 1.0);  // free fall from the top of the region, plus the gas
+  EXPECT_NEAR(s.Tp.lo, 300, 1e-9);
+  EXPECT_NEAR(s.Tp.hi, 300, 1e-9);
+}
