@@ -3,7 +3,7 @@
 # 17.55 kg/m^2 s for 0.18 s into the 1 mm glass bed at incipient fluidization (background
 # air at 300 K, u_bg = 0.65 m/s). Run bed_1mm.yaml first. bubbles.csv: bubble size and temperature,
 # hottest particle, heat flow and energy budget; figures: tools/bubble_figures.py.
-title: bubble injection, 1 mm glass, 300 K
+title: "bubble injection, 1 mm glass, 300 K"
 gravity: [0, 0, -9.81]
 domain: {size: [0.21, 0.01, 0.4200]}
 grid: {cells: [120, 1, 240], ranks: [0, 1, 1]}

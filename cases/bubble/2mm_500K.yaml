@@ -3,7 +3,7 @@
 # 17.55 kg/m^2 s for 0.18 s into the 2 mm glass bed at incipient fluidization (background
 # air at 300 K, u_bg = 1.1 m/s). Run bed_2mm.yaml first. bubbles.csv: bubble size and temperature,
 # hottest particle, heat flow and energy budget; figures: tools/bubble_figures.py.
-title: bubble injection, 2 mm glass, 500 K
+title: "bubble injection, 2 mm glass, 500 K"
 gravity: [0, 0, -9.81]
 domain: {size: [0.21, 0.015, 0.4200]}
 grid: {cells: [60, 1, 120], ranks: [0, 1, 1]}

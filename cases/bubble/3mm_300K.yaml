@@ -3,7 +3,7 @@
 # 17.55 kg/m^2 s for 0.18 s into the 3 mm glass bed at incipient fluidization (background
 # air at 300 K, u_bg = 1.45 m/s). Run bed_3mm.yaml first. bubbles.csv: bubble size and temperature,
 # hottest particle, heat flow and energy budget; figures: tools/bubble_figures.py.
-title: bubble injection, 3 mm glass, 300 K
+title: "bubble injection, 3 mm glass, 300 K"
 gravity: [0, 0, -9.81]
 domain: {size: [0.21, 0.018, 0.5040]}
 grid: {cells: [30, 1, 72], ranks: [0, 1, 1]}

@@ -122,7 +122,7 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
       throw InputError(format("%s: particles.dt = %.3e s is more than a third of the collision time t_c = %.3e s; "
                               "contacts would not be resolved (allowed: dt <= t_c/3, advised: dt <= t_c/10)",
                               cfg_.file.c_str(), dem_dt_, tc));
-    if (dem_dt_ > tc / 10)
+    if (dem_dt_ > tc / 10 * (1 + 1e-9))  // dt_fraction 0.1 itself is fine
       log0(comm, format("warning: particles.dt = %.3e s exceeds t_c/10 = %.3e s; restitution will be inaccurate\n", dem_dt_, tc / 10));
   }
   if (opt_.write_output) {
