@@ -81,8 +81,14 @@ def field_plot(ax, run, d, vmin, vmax, particles=True, cmap="inferno"):
     ext = [o[0], o[0] + nx * h[0], o[2], o[2] + nz * h[2]]
     im = ax.imshow(T, origin="lower", extent=ext, vmin=vmin, vmax=vmax, cmap=cmap, interpolation="nearest")
     if particles and "xp" in d:
-        c = d["Tp"] if d["Tp"] is not None else "0.7"
-        ax.scatter(d["xp"][:, 0], d["xp"][:, 2], s=0.15, c=c, cmap=cmap, vmin=vmin, vmax=vmax, linewidths=0)
+        # every particle as a grey dot (the bed shows grey, a bubble as a hole in it), the ones above the
+        # bed's 300 K on top in colour on the same scale
+        size = 0.35 * (d["dp"] / d["dp"].max()) ** 2
+        ax.scatter(d["xp"][:, 0], d["xp"][:, 2], s=size, c="0.7", alpha=0.5, linewidths=0)
+        if d["Tp"] is not None:
+            hot = d["Tp"] > 300.5
+            ax.scatter(d["xp"][hot, 0], d["xp"][hot, 2], s=size[hot] * 2, c=d["Tp"][hot], cmap=cmap, vmin=vmin,
+                       vmax=vmax, linewidths=0)
     ax.set_aspect("equal")
     ax.set_xlim(ext[0], ext[1])
     ax.set_ylim(ext[2], ext[3])
@@ -119,14 +125,18 @@ def fig3(run, t, out):
     v = d["velocity"][:, 0, :, :] if d["velocity"].shape[1] == 1 else d["velocity"].mean(axis=1)
     nz, nx = v.shape[:2]
     X, Z = np.meshgrid(o[0] + (np.arange(nx) + 0.5) * h[0], o[2] + (np.arange(nz) + 0.5) * h[2])
+    # arrows of at most 1.5 cells for 5 m/s and above (the jet's 35-45 m/s would hide the rest)
     step = max(1, nx // 30)
-    ax.quiver(X[::step, ::step], Z[::step, ::step], v[::step, ::step, 0], v[::step, ::step, 2], color="c",
-              scale_units="xy", angles="xy", scale=None, width=0.003)
+    vx, vz = v[::step, ::step, 0], v[::step, ::step, 2]
+    mag = np.hypot(vx, vz)
+    f = np.minimum(mag, 5.0) / np.maximum(mag, 1e-12) * 1.5 * step * h[0] / 5.0
+    ax.quiver(X[::step, ::step], Z[::step, ::step], vx * f, vz * f, color="c", scale_units="xy", angles="xy",
+              scale=1, width=0.003)
     eps = d["eps"][:, 0, :] if d["eps"].shape[1] == 1 else d["eps"].mean(axis=1)
     ax.contour(X, Z, eps, levels=[0.85], colors="w", linewidths=0.8)
     fig.colorbar(im, ax=ax, label="gas temperature [K]")
-    ax.set_title(f"{os.path.basename(os.path.normpath(run))}, t = {d['time']:.3f} s: T, gas velocity, "
-                 "eps = 0.85 (white)", fontsize=8)
+    ax.set_title(f"{os.path.basename(os.path.normpath(run))}, t = {d['time']:.3f} s: T, gas velocity (arrows "
+                 "capped at 5 m/s), eps = 0.85 (white)", fontsize=7)
     fig.tight_layout()
     fig.savefig(out, dpi=140)
     plt.close(fig)
