@@ -12,6 +12,8 @@ the directory's name (e.g. 3mm_700K). Writes into --out (default: the first RUN)
   fig4_bubbles.png    every run at --at on one temperature scale (Fig. 4)
   fig5_diameter.png   effective bubble diameter against time (Fig. 5)
   fig6_temperature.png mean gas temperature in the bubble against time (Fig. 6)
+  summary.md          per run: bubble diameter and temperature at set times, the hottest particle, and
+                      the energy budget's largest |closure| against the enthalpy injected
 Snapshots are taken at the output time nearest to each requested one (their actual time is in the titles).
 """
 import argparse
@@ -180,6 +182,32 @@ def fig56(runs, out5, out6):
     plt.close(f6)
 
 
+def summary(runs, out):
+    lines = ["| run | d_eff [cm] at 0.1 / 0.18 / 0.25 / 0.3 / 0.6 s | T_bubble [K] at 0.025 / 0.1 / 0.18 / 0.2 / 0.3 s "
+             "| hottest particle [K] (at t [s]) | injected above 300 K [J] | max \\|closure\\| / injected |",
+             "|---|---|---|---|---|---|"]
+
+    def val(c, key, t, scale=1.0, fmt="{:.1f}"):
+        if c["time_s"][-1] < t - 1e-6:
+            return "–"
+        v = c[key][int(np.argmin(np.abs(c["time_s"] - t)))] * scale
+        return "–" if not np.isfinite(v) or v == 0 else fmt.format(v)
+
+    for run in runs:
+        c = read_csv(run)
+        d = " / ".join(val(c, "d_eff_m", t, 100) for t in (0.1, 0.18, 0.25, 0.3, 0.6))
+        T = " / ".join(val(c, "T_bubble_K", t, 1, "{:.0f}") for t in (0.025, 0.1, 0.18, 0.2, 0.3))
+        k = int(np.argmax(c["Tp_max_K"]))
+        e_in = c["E_in_J"][-1]
+        clo = np.max(np.abs(c["closure_J"])) / e_in if e_in > 0 else float("nan")
+        lines.append(f"| {os.path.basename(os.path.normpath(run))} | {d} | {T} | {c['Tp_max_K'][k]:.1f} "
+                     f"({c['time_s'][k]:.3f}) | {e_in:.1f} | {clo:.1e} |")
+    text = "\n".join(lines) + "\n"
+    with open(out, "w") as f:
+        f.write(text)
+    print(text)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("runs", nargs="+")
@@ -198,8 +226,9 @@ def main():
     fig3(snap, a.at, os.path.join(out, "fig3_velocity.png"))
     fig4(a.runs, a.at, os.path.join(out, "fig4_bubbles.png"))
     fig56(a.runs, os.path.join(out, "fig5_diameter.png"), os.path.join(out, "fig6_temperature.png"))
+    summary(a.runs, os.path.join(out, "summary.md"))
     print(f"wrote {out}/fig2_snapshots.png, fig3_velocity.png, fig4_bubbles.png, fig5_diameter.png, "
-          f"fig6_temperature.png")
+          f"fig6_temperature.png, summary.md")
 
 
 if __name__ == "__main__":
