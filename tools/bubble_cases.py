@@ -53,6 +53,7 @@ def particles_block(s, source):
     return f"""particles:
 {source}  contact: {{k_n: {s['k_n']}, e_n: 0.97, beta_0: 0.33, mu_f: 0.1}}
   dt_fraction: 0.1
+  skin: {0.3 * s['d_mm'] / 1000:.4g}
 coupling: {{drag: gidaspow, heat: gunn}}
 """
 

@@ -29,6 +29,7 @@ particles:
   file: out/bubble/bed_3mm/checkpoint.h5
   contact: {k_n: 10000, e_n: 0.97, beta_0: 0.33, mu_f: 0.1}
   dt_fraction: 0.1
+  skin: 0.0009
 coupling: {drag: gidaspow, heat: gunn}
 output:
   directory: out/bubble/3mm_900K
