@@ -113,7 +113,7 @@ def fig2(run, times, out):
     fig.suptitle(f"{os.path.basename(os.path.normpath(run))}: gas and particle temperature "
                  "(own scale per snapshot)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(out, dpi=140)
+    fig.savefig(out, dpi=110)
     plt.close(fig)
 
 
@@ -153,7 +153,7 @@ def fig4(runs, t, out):
         ax.set_title(f"{os.path.basename(os.path.normpath(run))}\nt = {d['time']:.3f} s", fontsize=8)
         ax.tick_params(labelsize=6)
     fig.colorbar(im, ax=list(axes[0]), label="T [K] (one scale)", shrink=0.8)
-    fig.savefig(out, dpi=140)
+    fig.savefig(out, dpi=110)
     plt.close(fig)
 
 
@@ -184,7 +184,7 @@ def fig56(runs, out5, out6):
 
 def summary(runs, out):
     lines = ["| run | d_eff [cm] at 0.1 / 0.18 / 0.25 / 0.3 / 0.6 s | T_bubble [K] at 0.025 / 0.1 / 0.18 / 0.2 / 0.3 s "
-             "| hottest particle [K] (at t [s]) | injected above 300 K [J] | max \\|closure\\| / injected |",
+             "| hottest particle [K] (at t [s]) | injected above 300 K [J] | max \\|closure\\| [J] (/ injected) |",
              "|---|---|---|---|---|---|"]
 
     def val(c, key, t, scale=1.0, fmt="{:.1f}"):
@@ -199,9 +199,10 @@ def summary(runs, out):
         T = " / ".join(val(c, "T_bubble_K", t, 1, "{:.0f}") for t in (0.025, 0.1, 0.18, 0.2, 0.3))
         k = int(np.argmax(c["Tp_max_K"]))
         e_in = c["E_in_J"][-1]
-        clo = np.max(np.abs(c["closure_J"])) / e_in if e_in > 0 else float("nan")
+        clo = np.max(np.abs(c["closure_J"]))
+        rel = f" ({clo / e_in:.1e})" if e_in > 1e-9 else ""
         lines.append(f"| {os.path.basename(os.path.normpath(run))} | {d} | {T} | {c['Tp_max_K'][k]:.1f} "
-                     f"({c['time_s'][k]:.3f}) | {e_in:.1f} | {clo:.1e} |")
+                     f"({c['time_s'][k]:.3f}) | {e_in:.1f} | {clo:.2g}{rel} |")
     text = "\n".join(lines) + "\n"
     with open(out, "w") as f:
         f.write(text)
