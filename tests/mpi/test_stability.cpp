@@ -76,13 +76,14 @@ void report(const char* what, const State& s) {
                 what, s.Tg.lo, s.Tg.hi, s.rho.lo, s.rho.hi, s.Tp.lo, s.Tp.hi, s.v.hi);
 }
 
-// A pseudo-2-D bed of glass spheres at 300 K in air at 300 K, background inflow at T_bg and a central nozzle.
+// A pseudo-2-D bed of glass spheres at 300 K in air at 300 K, background inflow at T_bg and a central nozzle
+// 14 mm wide (two of the 7 mm cells); 12 columns split across x, 3 per rank at 4 ranks.
 // jet_end 1e-6: no jet (off before the first step ends).
 std::string jet_bed(double d, double u_bg, double T_bg, double T_jet, double jet_end, double k_n, const std::string& time) {
   return format(R"(
 gravity: [0, 0, -9.81]
-domain: {size: [0.07, %g, 0.14]}
-grid: {cells: [10, 1, 20], ranks: [0, 1, 1]}
+domain: {size: [0.084, %g, 0.14]}
+grid: {cells: [12, 1, 20], ranks: [0, 1, 1]}
 gas:
   viscosity: {model: sutherland, value: 1.716e-5, S: 110.4}
   conductivity: {model: sutherland, value: 0.0241, S: 194}
@@ -97,13 +98,13 @@ boundaries:
     velocity: %g
     temperature: %g
     patches:
-      - {min: [0.028, 0], max: [0.042, 1], mass_flux: 17.55, temperature: %g, start: 0, end: %g}
+      - {min: [0.035, 0], max: [0.049, 1], mass_flux: 17.55, temperature: %g, start: 0, end: %g}
   z_max: {type: outlet, pressure: 101325, temperature: 300}
 time: %s
 particles:
   groups:
     - {diameter: %g, density: 2526, heat_capacity: 840, temperature: 300, insert: random,
-       region: {min: [0, 0, 0], max: [0.07, %g, %g]}, solids_fraction: 0.25, seed: 5}
+       region: {min: [0, 0, 0], max: [0.084, %g, %g]}, solids_fraction: 0.25, seed: 5}
   contact: {k_n: %g, e_n: 0.97, beta_0: 0.33, mu_f: 0.1}
   dt_fraction: 0.1
 coupling: {drag: gidaspow, heat: gunn}
