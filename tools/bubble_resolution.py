@@ -13,11 +13,11 @@ import argparse
 import csv
 import os
 import re
-import subprocess
 import sys
-import time
 
 import yaml
+
+from runcase import run_case
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -42,18 +42,8 @@ def run(nx, args):
     case["output"]["directory"] = os.path.join(d, "out")
     case["output"]["interval"] = args.end
     case["particles"]["file"] = os.path.join(ROOT, case["particles"]["file"])
-    path = os.path.join(d, "case.yaml")
-    with open(path, "w") as f:
-        yaml.safe_dump(case, f, sort_keys=False)
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_btl_vader_single_copy_mechanism="none")
-    cmd = ["mpirun", "-np", str(args.np), "--oversubscribe", args.cfddem, path]
-    t0 = time.perf_counter()
-    r = subprocess.run(cmd, capture_output=True, text=True, env=env)
-    wall = time.perf_counter() - t0
-    if r.returncode != 0:
-        sys.exit(f"bubble_resolution.py: {' '.join(cmd)} failed:\n{r.stdout}\n{r.stderr}")
-    steps = int(re.search(r"done: t = \S+ s in (\d+) steps", r.stdout).group(1))
+    stdout, wall = run_case(case, os.path.join(d, "case.yaml"), args.np, args.cfddem, "bubble_resolution.py")
+    steps = int(re.search(r"done: t = \S+ s in (\d+) steps", stdout).group(1))
     rows = list(csv.DictReader(open(os.path.join(case["output"]["directory"], "bubbles.csv"))))
     return dict(nx=nx, nz=nz, h=h, dt=case["time"]["dt_max"], steps=steps, wall=wall,
                 d=at(rows, "d_eff_m", args.end), T=at(rows, "T_bubble_K", args.end),

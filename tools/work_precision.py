@@ -19,9 +19,10 @@ import os
 import re
 import subprocess
 import sys
-import time
 
 import yaml
+
+from runcase import run_case
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -37,18 +38,8 @@ def run_level(nz, args):
     os.makedirs(d, exist_ok=True)
     case["output"]["directory"] = os.path.join(d, "out")
     case["output"]["progress_seconds"] = 1e9
-    path = os.path.join(d, "case.yaml")
-    with open(path, "w") as f:
-        yaml.safe_dump(case, f, sort_keys=False)
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_btl_vader_single_copy_mechanism="none")
-    cmd = ["mpirun", "-np", str(args.np), "--oversubscribe", args.cfddem, path]
-    t0 = time.perf_counter()
-    r = subprocess.run(cmd, capture_output=True, text=True, env=env)
-    wall = time.perf_counter() - t0
-    if r.returncode != 0:
-        sys.exit(f"work_precision.py: {' '.join(cmd)} failed:\n{r.stdout}\n{r.stderr}")
-    m = re.search(r"done: t = \S+ s in (\d+) steps, ([\d.]+) s wall", r.stdout)
+    stdout, wall = run_case(case, os.path.join(d, "case.yaml"), args.np, args.cfddem, "work_precision.py")
+    m = re.search(r"done: t = \S+ s in (\d+) steps, ([\d.]+) s wall", stdout)
     steps, loop_wall = int(m.group(1)), float(m.group(2))
     chk = subprocess.run([sys.executable, os.path.join(HERE, "packed_bed.py"), case["output"]["directory"],
                           "--from", str(args.t_from)], capture_output=True, text=True)

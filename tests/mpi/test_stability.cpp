@@ -111,6 +111,16 @@ coupling: {drag: gidaspow, heat: gunn}
 )", 4 * d, u_bg, u_bg, T_bg, T_jet, jet_end, time.c_str(), d, 4 * d, d < 0.002 ? 0.03 : 0.06, k_n);
 }
 
+// No NaN, a positive density, and gas and particle temperatures inside [T_lo, T_hi], the inputs' range.
+void expect_within_inputs(const State& s, double T_lo, double T_hi) {
+  EXPECT_TRUE(s.Tg.finite && s.rho.finite && s.Tp.finite && s.v.finite);
+  EXPECT_GT(s.rho.lo, 0);
+  EXPECT_GE(s.Tg.lo, T_lo - 1e-6);
+  EXPECT_LE(s.Tg.hi, T_hi + 1e-6);
+  EXPECT_GE(s.Tp.lo, T_lo - 1e-9);
+  EXPECT_LE(s.Tp.hi, T_hi);
+}
+
 }  // namespace
 
 // The paper's hottest jet: 900 K air at 17.55 kg/m2s enters at about 45 m/s (rho 0.39 kg/m3), 3 mm glass.
@@ -119,12 +129,7 @@ TEST(Stability, NineHundredKelvinJetIntoABed) {
   app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
   const State s = run_checked(sim, 0.03, 0.005);
   report("900 K jet, 3 mm", s);
-  EXPECT_TRUE(s.Tg.finite && s.rho.finite && s.Tp.finite && s.v.finite);
-  EXPECT_GT(s.rho.lo, 0);
-  EXPECT_GE(s.Tg.lo, 300 - 1e-6);
-  EXPECT_LE(s.Tg.hi, 900 + 1e-6);
-  EXPECT_GE(s.Tp.lo, 300 - 1e-9);
-  EXPECT_LE(s.Tp.hi, 900);
+  expect_within_inputs(s, 300, 900);
   EXPECT_GT(s.Tg.hi, 800);  // the jet is in
 }
 
@@ -136,12 +141,7 @@ TEST(Stability, SmallParticlesWithStiffExchangeAtTheFlowStep) {
   app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
   const State s = run_checked(sim, 0.03, 0.005);
   report("1 mm, 700 K background", s);
-  EXPECT_TRUE(s.Tg.finite && s.rho.finite && s.Tp.finite && s.v.finite);
-  EXPECT_GT(s.rho.lo, 0);
-  EXPECT_GE(s.Tg.lo, 300 - 1e-6);
-  EXPECT_LE(s.Tg.hi, 700 + 1e-6);
-  EXPECT_GE(s.Tp.lo, 300 - 1e-9);
-  EXPECT_LE(s.Tp.hi, 700);
+  expect_within_inputs(s, 300, 700);
   EXPECT_GT(s.Tp.hi, 300.5);  // the bed is being heated (from the bottom, 1 K in 0.03 s)
 }
 
@@ -152,9 +152,6 @@ TEST(Stability, DenseBedWithStiffContacts) {
   app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
   const State s = run_checked(sim, 0.03, 0.005);
   report("dense bed, k_n 1e6 N/m", s);
-  EXPECT_TRUE(s.Tg.finite && s.rho.finite && s.Tp.finite && s.v.finite);
-  EXPECT_GT(s.rho.lo, 0);
+  expect_within_inputs(s, 300, 300);
   EXPECT_LT(s.v.hi, std::sqrt(2 * 9.81 * 0.06) + 1.0);  // free fall from the top of the region, plus the gas
-  EXPECT_NEAR(s.Tp.lo, 300, 1e-9);
-  EXPECT_NEAR(s.Tp.hi, 300, 1e-9);
 }
