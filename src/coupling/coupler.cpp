@@ -155,6 +155,23 @@ static void for_velocity_faces(const AxisWeights* cell, const AxisWeights* face,
   });
 }
 
+// The velocity faces of one particle and component with their weights w_f eps_f / e, gathered once so that
+// the interpolation and the deposit of K in deposit() do not compute them twice.
+struct VelocityFaces {
+  Int3 face[36];  // at most 4 faces along c times 3 x 3 cells across
+  Real w[36];
+  int n = 0;
+};
+static VelocityFaces velocity_faces(const AxisWeights* cell, const AxisWeights* face, int c, const grid::Array3& eps,
+                                    Real e) {
+  VelocityFaces v;
+  for_velocity_faces(cell, face, c, eps, e, [&](const Int3& f, Real w) {
+    v.face[v.n] = f;
+    v.w[v.n++] = w;
+  });
+  return v;
+}
+
 // dp/dx_c on the interior faces of component c, with their ghosts: once per face rather than once per
 // particle and face, and read like the face velocities (a particle up to half the skin outside its
 // rank's box reaches the outermost ghost faces, whose differences would need one more pressure layer).
@@ -238,9 +255,12 @@ void Coupler::deposit(Real dt) {
         Tg += w * (T ? T->at(c) : gas_.uniform_T());
       });
       e_[i] = e;
+      VelocityFaces vf[3];
       Vec3 u{0, 0, 0};
-      for (int c = 0; c < 3; ++c)
-        for_velocity_faces(s.cell, s.face, c, eps, e, [&](const Int3& f, Real w) { u[c] += w * U[c]->at(f); });
+      for (int c = 0; c < 3; ++c) {
+        vf[c] = velocity_faces(s.cell, s.face, c, eps, e);
+        for (int k = 0; k < vf[c].n; ++k) u[c] += vf[c].w[k] * U[c]->at(vf[c].face[k]);
+      }
       Real slip2 = 0;
       for (int c = 0; c < 3; ++c) slip2 += (u[c] - p.v[i][c]) * (u[c] - p.v[i][c]);
       const Real slip = std::sqrt(slip2), mu = pr.mu(Tg);
@@ -266,7 +286,7 @@ void Coupler::deposit(Real dt) {
         // The particle gets ce (sum_f w'_f u_f - v*) with w'_f = w_f eps_f / e: face f loses w'_f ce u_f and
         // w_f ce v*.
         for (int c = 0; c < 3; ++c) {
-          for_velocity_faces(s.cell, s.face, c, eps, e, [&](const Int3& f, Real w) { fa(f, 2 * c) += w * ce; });
+          for (int k = 0; k < vf[c].n; ++k) fa(vf[c].face[k], 2 * c) += vf[c].w[k] * ce;
           for_faces(s.cell, s.face, c, [&](const Int3& f, Real w) { fa(f, 2 * c + 1) += w * ce * vr[c]; });
         }
       }
