@@ -9,8 +9,10 @@ the directory's name (e.g. 3mm_700K). Writes into --out (default: the first RUN)
   fig2_snapshots.png  gas temperature with the particles at --times, one colour scale per snapshot
                       (as the paper's Fig. 2), for --snapshots (default: the first RUN)
   fig3_velocity.png   gas temperature and gas velocity vectors at --at (Fig. 3), same run
-  fig4_bubbles.png    every run at --at on one temperature scale (Fig. 4)
-  fig5_diameter.png   effective bubble diameter against time (Fig. 5)
+  fig4_bubbles.png    every run at --at on one temperature scale (Fig. 4), a row per particle size
+                      (runs named <size>_<T>K, e.g. 2mm_900K, group by <size>)
+  fig5_diameter.png   effective bubble diameter against time (Fig. 5); colour by injection temperature,
+                      line style by particle size
   fig6_temperature.png mean gas temperature in the bubble against time (Fig. 6)
   summary.md          per run: bubble diameter and temperature at set times, the hottest particle, and
                       the energy budget's largest |closure| against the enthalpy injected
@@ -29,6 +31,10 @@ import numpy as np
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+
+def label(run):
+    return os.path.basename(os.path.normpath(run))
 
 
 def grid_of(run):
@@ -110,7 +116,7 @@ def fig2(run, times, out):
         cb = fig.colorbar(im, ax=ax, orientation="horizontal", pad=0.06, fraction=0.05)
         cb.ax.tick_params(labelsize=6)
         cb.set_label("T [K]", fontsize=7)
-    fig.suptitle(f"{os.path.basename(os.path.normpath(run))}: gas and particle temperature "
+    fig.suptitle(f"{label(run)}: gas and particle temperature "
                  "(own scale per snapshot)", fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
@@ -137,22 +143,45 @@ def fig3(run, t, out):
     eps = d["eps"][:, 0, :] if d["eps"].shape[1] == 1 else d["eps"].mean(axis=1)
     ax.contour(X, Z, eps, levels=[0.85], colors="w", linewidths=0.8)
     fig.colorbar(im, ax=ax, label="gas temperature [K]")
-    ax.set_title(f"{os.path.basename(os.path.normpath(run))}, t = {d['time']:.3f} s: T, gas velocity (arrows "
+    ax.set_title(f"{label(run)}, t = {d['time']:.3f} s: T, gas velocity (arrows "
                  "capped at 5 m/s), eps = 0.85 (white)", fontsize=7)
     fig.tight_layout()
     fig.savefig(out, dpi=140)
     plt.close(fig)
 
 
+def size_and_temperature(run):
+    """('3mm', 700.0) from a run named <size>_<T>K (e.g. 3mm_700K, 3mm_quick_700K); (name, None) otherwise."""
+    m = re.fullmatch(r"(.+)_(\d+(?:\.\d+)?)K", label(run))
+    return (m.group(1), float(m.group(2))) if m else (label(run), None)
+
+
+def by_size(runs):
+    """The runs grouped by particle size, sizes and temperatures in the order given."""
+    groups = {}
+    for run in runs:
+        groups.setdefault(size_and_temperature(run)[0], []).append(run)
+    return list(groups.items())
+
+
 def fig4(runs, t, out):
-    data = [(run, load(nearest(run, t)[1])) for run in runs]
-    hi = max(float(d["T"].max()) for _, d in data)
-    fig, axes = plt.subplots(1, len(runs), figsize=(2.6 * len(runs), 4.4), squeeze=False)
-    for ax, (run, d) in zip(axes[0], data):
-        im, _ = field_plot(ax, run, d, 300.0, max(hi, 301.0))
-        ax.set_title(f"{os.path.basename(os.path.normpath(run))}\nt = {d['time']:.3f} s", fontsize=8)
-        ax.tick_params(labelsize=6)
-    fig.colorbar(im, ax=list(axes[0]), label="T [K] (one scale)", shrink=0.8)
+    """Every run at time t on one temperature scale: a row per particle size, a column per temperature."""
+    rows = by_size(runs)
+    ncol = max(len(r) for _, r in rows)
+    data = {run: load(nearest(run, t)[1]) for run in runs}
+    hi = max(float(d["T"].max()) for d in data.values())
+    fig, axes = plt.subplots(len(rows), ncol, figsize=(2.6 * ncol, 4.4 * len(rows)), squeeze=False)
+    for i, (_, group) in enumerate(rows):
+        for j in range(ncol):
+            ax = axes[i][j]
+            if j >= len(group):
+                ax.axis("off")
+                continue
+            d = data[group[j]]
+            im, _ = field_plot(ax, group[j], d, 300.0, max(hi, 301.0))
+            ax.set_title(f"{label(group[j])}\nt = {d['time']:.3f} s", fontsize=8)
+            ax.tick_params(labelsize=6)
+    fig.colorbar(im, ax=list(axes.ravel()), label="T [K] (one scale)", shrink=0.8)
     fig.savefig(out, dpi=110)
     plt.close(fig)
 
@@ -160,11 +189,19 @@ def fig4(runs, t, out):
 def fig56(runs, out5, out6):
     f5, a5 = plt.subplots(figsize=(6, 4))
     f6, a6 = plt.subplots(figsize=(6, 4))
-    for run in runs:
-        c = read_csv(run)
-        lab = os.path.basename(os.path.normpath(run))
-        a5.plot(c["time_s"], 100 * c["d_eff_m"], "-", label=lab)
-        a6.plot(c["time_s"], c["T_bubble_K"], "-", label=lab)
+    # colour by injection temperature (as one scale from 300 to 900 K), line style by particle size
+    styles = ["-", "--", ":", "-."]
+    temps = [T for T in (size_and_temperature(r)[1] for r in runs) if T is not None]
+    lo, hi = (min(temps), max(temps)) if temps else (0.0, 1.0)
+    cmap = plt.get_cmap("plasma")
+    for k, (_, group) in enumerate(by_size(runs)):
+        for run in group:
+            T = size_and_temperature(run)[1]
+            colour = cmap(0.85 * (T - lo) / max(hi - lo, 1.0)) if T is not None else None
+            c = read_csv(run)
+            kw = dict(ls=styles[k % len(styles)], color=colour, label=label(run))
+            a5.plot(c["time_s"], 100 * c["d_eff_m"], **kw)
+            a6.plot(c["time_s"], c["T_bubble_K"], **kw)
     for a in (a5, a6):
         a.axvline(0.18, color="0.6", ls=":", lw=0.8)
         a.set_xlabel("t [s]")
@@ -201,7 +238,7 @@ def summary(runs, out):
         e_in = c["E_in_J"][-1]
         clo = np.max(np.abs(c["closure_J"]))
         rel = f" ({clo / e_in:.1e})" if e_in > 1e-9 else ""
-        lines.append(f"| {os.path.basename(os.path.normpath(run))} | {d} | {T} | {c['Tp_max_K'][k]:.1f} "
+        lines.append(f"| {label(run)} | {d} | {T} | {c['Tp_max_K'][k]:.1f} "
                      f"({c['time_s'][k]:.3f}) | {e_in:.1f} | {clo:.2g}{rel} |")
     text = "\n".join(lines) + "\n"
     with open(out, "w") as f:
