@@ -25,11 +25,11 @@ TEMPERATURES = (300, 500, 700, 900)
 # least 1.5 d), height [m] of the injection case, preparation height [m] (room to insert at random),
 # k_n [N/m].
 SIZES = {
-    "3mm": dict(d_mm=3, depth=0.018, u_bg=1.45, count=45000, cell=0.007, height=0.504, prep_height=0.63,
+    "3mm": dict(d_mm=3, depth=0.018, u_bg=1.45, count=45000, cell=0.007, height=0.63, prep_height=0.63,
                 k_n=10000, temps=TEMPERATURES, end=0.6, prep_end=1.2, label="{d} mm glass"),
-    "2mm": dict(d_mm=2, depth=0.015, u_bg=1.10, count=100000, cell=0.0035, height=0.42, prep_height=0.525,
+    "2mm": dict(d_mm=2, depth=0.015, u_bg=1.10, count=100000, cell=0.0035, height=0.525, prep_height=0.525,
                 k_n=10000, temps=TEMPERATURES, end=0.6, prep_end=1.2, label="{d} mm glass"),
-    "1mm": dict(d_mm=1, depth=0.010, u_bg=0.65, count=550000, cell=0.00175, height=0.42, prep_height=0.525,
+    "1mm": dict(d_mm=1, depth=0.010, u_bg=0.65, count=550000, cell=0.00175, height=0.525, prep_height=0.525,
                 k_n=10000, temps=TEMPERATURES, end=0.6, prep_end=1.2, label="{d} mm glass"),
     # The default case (README, tools/run-default): the 3 mm bed at half its height (22,500 particles),
     # 700 K, to 0.3 s; a few minutes on 2 cores.

@@ -5,8 +5,8 @@
 # hottest particle, heat flow and energy budget; figures: tools/bubble_figures.py.
 title: "bubble injection, 1 mm glass, 700 K"
 gravity: [0, 0, -9.81]
-domain: {size: [0.21, 0.01, 0.4200]}
-grid: {cells: [120, 1, 240], ranks: [0, 1, 1]}
+domain: {size: [0.21, 0.01, 0.5250]}
+grid: {cells: [120, 1, 300], ranks: [0, 1, 1]}
 gas:
   model: compressible
   viscosity: {model: sutherland, value: 1.716e-5, S: 110.4}

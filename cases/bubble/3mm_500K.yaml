@@ -5,8 +5,8 @@
 # hottest particle, heat flow and energy budget; figures: tools/bubble_figures.py.
 title: "bubble injection, 3 mm glass, 500 K"
 gravity: [0, 0, -9.81]
-domain: {size: [0.21, 0.018, 0.5040]}
-grid: {cells: [30, 1, 72], ranks: [0, 1, 1]}
+domain: {size: [0.21, 0.018, 0.6300]}
+grid: {cells: [30, 1, 90], ranks: [0, 1, 1]}
 gas:
   model: compressible
   viscosity: {model: sutherland, value: 1.716e-5, S: 110.4}
