@@ -11,7 +11,7 @@
 #SBATCH --nodes=1
 #SBATCH --ntasks=40                   # one MPI rank per core, at most 40 (see above)
 #SBATCH --cpus-per-task=1
-#SBATCH --time=04:00:00               # estimated 1.2 h of work at 40 ranks (docs/bubbles.md), ~2 h at 60 % efficiency
+#SBATCH --time=04:00:00               # estimated 1.5 h of work at 40 ranks (docs/bubbles.md), ~2.5 h at 60 % efficiency
 #SBATCH --output=cfddem-bubble-1mm-%j.out
 set -euo pipefail
 CFDDEM=${CFDDEM:-$SLURM_SUBMIT_DIR/build/cfddem}

@@ -239,7 +239,7 @@ def summary(runs, out):
         clo = np.max(np.abs(c["closure_J"]))
         rel = f" ({clo / e_in:.1e})" if e_in > 1e-9 else ""
         lines.append(f"| {label(run)} | {d} | {T} | {c['Tp_max_K'][k]:.1f} "
-                     f"({c['time_s'][k]:.3f}) | {e_in:.1f} | {clo:.2g}{rel} |")
+                     f"({c['time_s'][k]:.3f}) | {0.0 if abs(e_in) < 0.05 else e_in:.1f} | {clo:.2g}{rel} |")
     text = "\n".join(lines) + "\n"
     with open(out, "w") as f:
         f.write(text)
