@@ -189,7 +189,7 @@ def fig4(runs, t, out):
 def fig56(runs, out5, out6):
     f5, a5 = plt.subplots(figsize=(6, 4))
     f6, a6 = plt.subplots(figsize=(6, 4))
-    # colour by injection temperature (as one scale from 300 to 900 K), line style by particle size
+    # colour by injection temperature (one scale over the runs given), line style by particle size
     styles = ["-", "--", ":", "-."]
     temps = [T for T in (size_and_temperature(r)[1] for r in runs) if T is not None]
     lo, hi = (min(temps), max(temps)) if temps else (0.0, 1.0)
