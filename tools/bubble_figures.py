@@ -9,7 +9,7 @@ the directory's name (e.g. 3mm_700K). Writes into --out (default: the first RUN)
   fig2_snapshots.png  gas temperature with the particles at --times, one colour scale per snapshot
                       (as the paper's Fig. 2), for --snapshots (default: the first RUN)
   fig3_velocity.png   gas temperature and gas velocity vectors at --at (Fig. 3), same run
-  fig4_bubbles.png    every run at --at on one temperature scale (Fig. 4), a row per particle size
+  fig4_bubbles.png    every run at --at (Fig. 4), a row per particle size on one temperature scale
                       (runs named <size>_<T>K, e.g. 2mm_900K, group by <size>)
   fig5_diameter.png   effective bubble diameter against time (Fig. 5); colour by injection temperature,
                       line style by particle size
@@ -165,23 +165,24 @@ def by_size(runs):
 
 
 def fig4(runs, t, out):
-    """Every run at time t on one temperature scale: a row per particle size, a column per temperature."""
+    """Every run at time t: a row per particle size, a column per temperature, one temperature scale per
+    row (the paper's Fig. 4 is one particle size on one scale)."""
     rows = by_size(runs)
     ncol = max(len(r) for _, r in rows)
     data = {run: load(nearest(run, t)[1]) for run in runs}
-    hi = max(float(d["T"].max()) for d in data.values())
-    fig, axes = plt.subplots(len(rows), ncol, figsize=(2.6 * ncol, 4.4 * len(rows)), squeeze=False)
-    for i, (_, group) in enumerate(rows):
+    fig, axes = plt.subplots(len(rows), ncol, figsize=(2.6 * ncol + 1.0, 4.4 * len(rows)), squeeze=False)
+    for i, (size, group) in enumerate(rows):
+        hi = max(max(float(data[run]["T"].max()) for run in group), 301.0)
         for j in range(ncol):
             ax = axes[i][j]
             if j >= len(group):
                 ax.axis("off")
                 continue
             d = data[group[j]]
-            im, _ = field_plot(ax, group[j], d, 300.0, max(hi, 301.0))
+            im, _ = field_plot(ax, group[j], d, 300.0, hi)
             ax.set_title(f"{label(group[j])}\nt = {d['time']:.3f} s", fontsize=8)
             ax.tick_params(labelsize=6)
-    fig.colorbar(im, ax=list(axes.ravel()), label="T [K] (one scale)", shrink=0.8)
+        fig.colorbar(im, ax=list(axes[i]), label=f"T [K] (one scale for {size})", shrink=0.8)
     fig.savefig(out, dpi=110)
     plt.close(fig)
 
