@@ -19,8 +19,8 @@ mpiexec, cfddem, case, out = sys.argv[1:5]
 shutil.rmtree(out, ignore_errors=True)
 r = subprocess.run([mpiexec, "-np", "2", "--oversubscribe", cfddem, case], capture_output=True, text=True)
 text = r.stdout + r.stderr
-if r.returncode == 0:
-    sys.exit("the run did not stop:\n" + text)
+if r.returncode != 3:  # 3: a breakdown, raised on every rank (0 ran on; 2 or a signal: an abort or a crash)
+    sys.exit(f"the run exited with {r.returncode}, not 3 (broke down):\n" + text)
 m = re.search(r"gas breakdown at step (\d+) \(([^)]*)\), t = (\S+) s, cell \((\d+), (\d+), (\d+)\) at \(([^)]*)\) m "
               r"on rank \d+: (temperature|density|pressure)[^\n]*", text)
 if not m:
