@@ -9,9 +9,11 @@ particle checkpoint, and reports:
   - u_mf where the fixed-bed branch (a fit dp = a U + b U^2) meets the plateau, against Wen & Yu (1966),
     Re_mf = sqrt(33.7^2 + 0.0408 Ar) - 33.7, and against Ergun's equation at the bed's own porosity;
   - optionally a plot of dp / weight against U.
-Exit status 1 when the plateau is off the weight by more than --plateau-tol (default 3 %).
+Exit status 1 when the plateau is off the weight by more than --plateau-tol (default 1 %), or u_mf off Ergun's
+at the bed's own porosity by more than --umf-tol (default 3 %). Wen & Yu is reported, not asserted: it is a
+fit over real powders at eps_mf near 0.42, not the model's own prediction.
 
-Usage: tools/min_fluidization.py OUTDIR CASE.yaml [--plot fig.png] [--plateau-tol 0.03]
+Usage: tools/min_fluidization.py OUTDIR CASE.yaml [--plot fig.png] [--plateau-tol 0.01] [--umf-tol 0.03]
 """
 import argparse
 import csv
@@ -49,7 +51,13 @@ def main():
     ap.add_argument("outdir")
     ap.add_argument("case")
     ap.add_argument("--plot", help="write dp/weight against U to this PNG")
-    ap.add_argument("--plateau-tol", type=float, default=0.03)
+    # The narrow column slugs (std of dp about 6 % of the weight), so the hold's time average is uncertain by
+    # a few tenths of a per cent: measured -0.03 % (session 5), +0.18 % before the superficial-velocity
+    # interpolation. 1 % is 5-30x those.
+    ap.add_argument("--plateau-tol", type=float, default=0.01)
+    # u_mf against Ergun at the bed's porosity: measured -0.3 % (+0.6 % before); the fit of the fixed-bed
+    # branch and the porosity read off a profile near u_mf each move it by about 1 %.
+    ap.add_argument("--umf-tol", type=float, default=0.03)
     ap.add_argument("--settle", type=float, default=0.25, help="ignore t below this (the bed settles) [s]")
     ap.add_argument("--hold-skip", type=float, default=0.2, help="skip this much of the hold after the ramp [s]")
     args = ap.parse_args()
@@ -142,10 +150,14 @@ def main():
         fig.savefig(args.plot, dpi=150)
         print(f"wrote {args.plot}")
 
+    failed = 0
     if abs(plateau / weight - 1) > args.plateau_tol:
         print(f"FAIL: plateau off the weight by more than {100 * args.plateau_tol:.1f} %")
-        return 1
-    return 0
+        failed = 1
+    if not abs(u_mf / u_er - 1) <= args.umf_tol:  # also fails on a NaN porosity
+        print(f"FAIL: u_mf off Ergun at the bed's porosity by more than {100 * args.umf_tol:.1f} %")
+        failed = 1
+    return failed
 
 
 if __name__ == "__main__":

@@ -44,20 +44,27 @@ TEST(Coupling, VolumeMomentumAndHeatAreExchangedExactly) {
   double vs = 0;
   for (double e : eps) vs += (1 - e) * g.cell_volume();
   MPI_Bcast(&vs, 1, MPI_DOUBLE, 0, PETSC_COMM_WORLD);
-  EXPECT_NEAR(vs, vp, 1e-13 * vp);
-  EXPECT_NEAR(vp, 300 * particles::sphere_volume(0.002), 1e-13 * vp);
+  // round-off of sums over 300 particles and 216 cells
+  EXPECT_NEAR(vs, vp, 1e-14 * vp);
+  EXPECT_NEAR(vp, 300 * particles::sphere_volume(0.002), 1e-14 * vp);
   // one flow step: what the particles receive, the gas loses
   sim.run(dt);
   const auto& tot = sim.coupler()->totals();
   const Vec3 gas_loss = sim.coupler()->gas_momentum_loss(dt);
   const double scale = 300 * particles::sphere_mass(2526, 0.002) * 0.3;  // momentum of the particles
+  double dm = 0;
   for (int c = 0; c < 3; ++c) {
     EXPECT_GT(std::abs(tot.drag_impulse[c]), 1e-6 * scale) << c;  // the exchange is not trivially zero
-    EXPECT_NEAR(tot.drag_impulse[c], gas_loss[c], 1e-12 * scale) << c;
+    // round-off: the same face weights on both sides, summed in another order
+    EXPECT_NEAR(tot.drag_impulse[c], gas_loss[c], 1e-14 * scale) << c;
+    dm = std::max(dm, std::abs(tot.drag_impulse[c] - gas_loss[c]) / scale);
   }
   const double heat_gas = sim.coupler()->gas_heat_loss(dt);
   EXPECT_LT(tot.heat, 0);  // hot particles give heat to the gas
-  EXPECT_NEAR(tot.heat, heat_gas, 1e-12 * std::abs(tot.heat));
+  EXPECT_NEAR(tot.heat, heat_gas, 1e-13 * std::abs(tot.heat));
+  if (test::rank_of(PETSC_COMM_WORLD) == 0)
+    std::printf("  exchange: solids volume %.1e, drag impulse %.1e of the particles' momentum, heat %.1e (relative)\n",
+                vs / vp - 1, dm, tot.heat / heat_gas - 1);
 }
 
 namespace {
@@ -114,7 +121,8 @@ TEST(Coupling, SingleParticleSettlesAtSchillerNaumannVelocity) {
       if (test::rank_of(PETSC_COMM_WORLD) == 0)
         std::printf("  %s, dt %.0e s: v_z = %.5f m/s, Schiller-Naumann %.5f m/s (%+.3f %%), |v_x|+|v_y| %.1e\n", drag, dt,
                     s.v[2], -vt, 100 * (-s.v[2] / vt - 1), std::abs(s.v[0]) + std::abs(s.v[1]));
-      EXPECT_NEAR(-s.v[2] / vt, 1.0, 0.02) << drag << " dt " << dt;
+      // the unresolved model's own error at cells of 200 d: measured +0.001 % and +0.002 %
+      EXPECT_NEAR(-s.v[2] / vt, 1.0, 2e-4) << drag << " dt " << dt;
       EXPECT_LT(std::abs(s.v[0]) + std::abs(s.v[1]), 1e-3 * vt);
     }
 }
@@ -197,8 +205,10 @@ coupling: {drag: gidaspow, heat: gunn}
   if (test::rank_of(PETSC_COMM_WORLD) == 0)
     std::printf("  adiabatic box: T_eq %.6f K, final range [%.6f, %.6f] K (max dev %.1e of 100 K), heat drift %.1e, "
                 "range over the run [%.9f, %.9f] K\n", T_eq, h1.T_min, h1.T_max, dev, drift, lo, hi);
-  EXPECT_LT(dev, 1e-3);
-  EXPECT_LT(drift, 1e-6);
+  // 18 time constants leave e^-18 = 1.5e-8 of the difference; the spread that remains is the round-off
+  // Nusselt noise above (measured 2.4-3.1e-5); the drift is the advective form's (measured 2.6-4e-8)
+  EXPECT_LT(dev, 3e-4);
+  EXPECT_LT(drift, 3e-7);
   EXPECT_GE(lo, 300.0);
   EXPECT_LE(hi, 400.0);
 }
@@ -241,10 +251,12 @@ TEST(Coupling, SameRunOnAllRanksAndOnOneAgreesToRoundOff) {
   std::printf("  coupled, 1 vs N ranks after %d steps: max |dx| %.1e m, |dv| %.1e m/s, |dT_p| %.1e K, |dT_g| %.1e K "
               "(particles cooled by up to %.3f K)\n", steps, dx, dv, dTp, dTg, moved);
   EXPECT_GT(moved, 1e-3);
-  EXPECT_LT(dx, 1e-12);
-  EXPECT_LT(dv, 1e-10);
-  EXPECT_LT(dTp, 1e-9);
-  EXPECT_LT(dTg, 1e-9);
+  // round-off: the gas sums in another order on each rank count (pressure to rtol 1e-12), which the drag
+  // carries into the particles; measured 1.8e-15 m, 6.9e-13 m/s, 5.7e-14 K, 8e-13 K at most
+  EXPECT_LT(dx, 2e-14);
+  EXPECT_LT(dv, 7e-12);
+  EXPECT_LT(dTp, 6e-13);
+  EXPECT_LT(dTg, 8e-12);
 }
 
 // A fixed random packing of 1 mm spheres (solids fraction 0.3, the densest the random insertion makes)
@@ -292,7 +304,9 @@ boundaries:
     if (test::rank_of(PETSC_COMM_WORLD) == 0)
       std::printf("  Ergun, random bed, U = %.2f m/s (Re_p %.1f, mean eps %.4f): dp = %.4e Pa, Ergun %.4e Pa (%+.2f %%)\n",
                   U, rho * U * d / mu, e_mean, dp, predicted, 100 * (dp / predicted - 1));
-    EXPECT_NEAR(dp / predicted, 1.0, 0.05) << "U = " << U;
+    // the interpolation of eps between layers and the grid's resolution of the random packing: measured
+    // +0.01 %, -0.02 %, -0.09 %
+    EXPECT_NEAR(dp / predicted, 1.0, 0.01) << "U = " << U;
     EXPECT_NEAR(e_mean, 0.7, 0.02);
   }
 }
@@ -325,7 +339,7 @@ coupling: {drag: gidaspow}
     double vs = 0;
     for (double e : eps) vs += (1 - e) * sim.grid().cell_volume();
     MPI_Bcast(&vs, 1, MPI_DOUBLE, 0, PETSC_COMM_WORLD);
-    EXPECT_NEAR(vs, vp, 1e-13 * vp) << "step " << s;
+    EXPECT_NEAR(vs, vp, 1e-14 * vp) << "step " << s;  // round-off
   }
   EXPECT_GT(sim.dem()->stats().rebuilds, 1);
 }

@@ -77,8 +77,9 @@ TEST(Dem, HeadOnParticleParticleRestitutionAndContactTime) {
   const double tc = dem::ContactLaw::make(7000, 0.97, 0.33, 0.1).t_c(kMass / 2);
   if (test::rank_of(PETSC_COMM_WORLD) == 0)
     std::printf("  particle-particle: e_n %.5f (0.97), contact %.4e s (t_c %.4e s)\n", r.e, r.t_c, tc);
-  EXPECT_NEAR(r.e, 0.97, 0.005 * 0.97);
-  EXPECT_NEAR(r.t_c, tc, 0.01 * tc);
+  // time discretisation at t_c/50: measured e_n -3e-5, contact time -4.7e-4 relative
+  EXPECT_NEAR(r.e, 0.97, 3e-4);
+  EXPECT_NEAR(r.t_c, tc, 2e-3 * tc);
 }
 
 TEST(Dem, HeadOnParticleWallRestitutionAndContactTime) {
@@ -86,8 +87,9 @@ TEST(Dem, HeadOnParticleWallRestitutionAndContactTime) {
   const double tc = dem::ContactLaw::make(7000, 0.97, 0.33, 0.1).t_c(kMass);
   if (test::rank_of(PETSC_COMM_WORLD) == 0)
     std::printf("  particle-wall: e_n %.5f (0.97), contact %.4e s (t_c %.4e s)\n", r.e, r.t_c, tc);
-  EXPECT_NEAR(r.e, 0.97, 0.005 * 0.97);
-  EXPECT_NEAR(r.t_c, tc, 0.01 * tc);
+  // as above: measured e_n -1e-5, contact time -4.9e-4 relative
+  EXPECT_NEAR(r.e, 0.97, 3e-4);
+  EXPECT_NEAR(r.t_c, tc, 2e-3 * tc);
 }
 
 namespace {
@@ -121,6 +123,7 @@ TEST(Dem, ObliqueImpactsStickingAndSlidingAgainstImpulseSolution) {
     const double v_ex = vt * (1 - 2.0 / 7.0 * (1 + b0)), rw_ex = vt * 5.0 / 7.0 * (1 + b0);
     worst = std::max({worst, std::abs(v - v_ex) / vt, std::abs(rw - rw_ex) / vt});
     if (test::rank_of(PETSC_COMM_WORLD) == 0) std::printf("    sticking vt/vn %.1f: v_t' %.5f (%.5f), R w' %.5f (%.5f)\n", vt, v, v_ex, rw, rw_ex);
+    // the spring's finite stiffness against the impulse model's instant reversal: measured up to 6.1e-3 of v_t
     EXPECT_NEAR(v, v_ex, 0.01 * vt) << "sticking, vt/vn = " << vt;
     EXPECT_NEAR(rw, rw_ex, 0.01 * vt) << "sticking, vt/vn = " << vt;
   }
@@ -132,8 +135,9 @@ TEST(Dem, ObliqueImpactsStickingAndSlidingAgainstImpulseSolution) {
     const double J = mu * (1 + e);
     const double v_ex = vt - J, rw_ex = 2.5 * J;
     worst_s = std::max({worst_s, std::abs(v - v_ex) / J, std::abs(rw - rw_ex) / rw_ex});
-    EXPECT_NEAR(v, v_ex, 0.02 * J) << "sliding, vt/vn = " << vt;
-    EXPECT_NEAR(rw, rw_ex, 0.02 * rw_ex) << "sliding, vt/vn = " << vt;
+    // sliding throughout, the impulse is exact up to the normal restitution's discretisation: measured 1.1e-7
+    EXPECT_NEAR(v, v_ex, 1e-6 * J) << "sliding, vt/vn = " << vt;
+    EXPECT_NEAR(rw, rw_ex, 1e-6 * rw_ex) << "sliding, vt/vn = " << vt;
   }
   if (test::rank_of(PETSC_COMM_WORLD) == 0)
     std::printf("  oblique impacts: sticking max error %.2e of v_t, sliding max error %.2e of the impulse\n", worst, worst_s);
@@ -206,15 +210,16 @@ TEST(Dem, RestingParticleAndColumnReachStaticOverlaps) {
   for (int s = 0; s < 20000; ++s) dem.step(dt);
   const double d1 = kMass * 9.81 / 7000;  // overlap under one particle's weight
   auto single = test::find(dem, 100, PETSC_COMM_WORLD);
-  EXPECT_NEAR(0.5 * kD - single.x[2], d1, 1e-4 * d1);
+  // at rest to round-off (the static overlaps are the closed forms): measured 3.2e-10 relative at most
+  EXPECT_NEAR(0.5 * kD - single.x[2], d1, 3e-9 * d1);
   std::vector<double> z(N);
   for (int k = 0; k < N; ++k) z[k] = test::find(dem, k, PETSC_COMM_WORLD).x[2];
-  EXPECT_NEAR(0.5 * kD - z[0], N * d1, 1e-4 * N * d1);  // the wall carries the whole column
+  EXPECT_NEAR(0.5 * kD - z[0], N * d1, 3e-9 * N * d1);  // the wall carries the whole column
   double worst = 0;
   for (int k = 0; k + 1 < N; ++k) {
     const double overlap = kD - (z[k + 1] - z[k]), expected = (N - 1 - k) * d1;
     worst = std::max(worst, std::abs(overlap - expected) / expected);
-    EXPECT_NEAR(overlap, expected, 1e-4 * expected) << "contact above particle " << k;
+    EXPECT_NEAR(overlap, expected, 3e-9 * expected) << "contact above particle " << k;
   }
   EXPECT_LT(dem.stats().kinetic, 1e-20);
   if (test::rank_of(PETSC_COMM_WORLD) == 0)
@@ -229,7 +234,7 @@ TEST(Dem, MigrationInEveryDirectionConservesCountMassMomentum) {
   dem::Species sp;
   sp.diameters = {kD};
   sp.density = kRho;
-  dem::insert_lattice(*W.dec, dem.particles(), sp, {0.03, 0.03, 0.03}, {0.072, 0.072, 0.072}, 4 * kD, 0);
+  dem::insert_lattice(*W.dec, dem.particles(), sp, {0.03, 0.03, 0.03}, {0.07, 0.07, 0.07}, 4 * kD, 0);
   auto& p = dem.particles();
   for (size_t i = 0; i < p.n_owned(); ++i) {
     const int k = static_cast<int>(p.id[i] % 26), code = k < 13 ? k : k + 1;  // skip (0, 0, 0)
@@ -249,9 +254,10 @@ TEST(Dem, MigrationInEveryDirectionConservesCountMassMomentum) {
     EXPECT_GT(s1.migrated, 20);
   }
   EXPECT_EQ(s1.count, s0.count);
-  EXPECT_NEAR(s1.mass, s0.mass, 1e-14 * s0.mass);
+  // round-off of sums in another order: measured |dp| 8e-17 of m v
+  EXPECT_NEAR(s1.mass, s0.mass, 1e-15 * s0.mass);
   const double pscale = s0.mass * 2.0;
-  for (int c = 0; c < 3; ++c) EXPECT_NEAR(s1.momentum[c], s0.momentum[c], 1e-13 * pscale);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(s1.momentum[c], s0.momentum[c], 1e-15 * pscale);
   if (test::rank_of(PETSC_COMM_WORLD) == 0)
     std::printf("  migration: %lld particles, %lld sent between ranks, %lld rebuilds, |dp| %.1e of m v\n", s1.count,
                 s1.migrated, s1.rebuilds,
@@ -303,7 +309,10 @@ std::map<particles::Id, test::PState> rain(MPI_Comm comm, int steps, dem::DemSta
   if (!writer.empty()) {
     double dx = 0;
     for (auto& [id, a] : writer)
-      for (int c = 0; c < 3; ++c) dx = std::max(dx, std::abs(a.x[c] - resumed.at(id).x[c]));
+      for (int c = 0; c < 3; ++c)
+        dx = std::max({dx, std::abs(a.x[c] - resumed.at(id).x[c]), std::abs(a.v[c] - resumed.at(id).v[c]),
+                       std::abs(a.w[c] - resumed.at(id).w[c])});
+    // bitwise: positions, velocities and spins
     EXPECT_EQ(dx, 0.0) << "the run that wrote the checkpoint and the one restarted from it differ";
   }
   return resumed;
@@ -332,8 +341,9 @@ TEST(Dem, SameRunOnAllRanksAndOnOneAgreesToRoundOff) {
                 steps, sN.contacts, sN.migrated, dx, dv);
     EXPECT_GT(sN.contacts, 100);
     EXPECT_EQ(sN.contacts, s1.contacts);
-    EXPECT_LT(dx, 1e-12);
-    EXPECT_LT(dv, 1e-10);
+    // bitwise: forces are summed in the same order whatever the rank count (dem_solver.hpp)
+    EXPECT_EQ(dx, 0.0);
+    EXPECT_EQ(dv, 0.0);
   }
 }
 
@@ -372,10 +382,10 @@ TEST(DemSlow, SettledBedComesToRestWithSmallOverlaps) {
                 max_overlap, st.contacts);
   EXPECT_EQ(st.count, N);
   EXPECT_EQ(st.removed, 0);
-  // at rest: five orders of magnitude below the peak of the fall (the exact residue is chaotic: it moved
-  // between 1e-9 and 4e-9 J with the order of summation)
-  EXPECT_LT(ke, 1e-5 * ke_max);
-  EXPECT_LT(ke, 1e-5 * pe_scale);
+  // at rest: measured 3.5e-7 of the peak of the fall (the exact residue is chaotic: it moved between 1e-9 and
+  // 4e-9 J, 1e-7 to 4e-7 of the peak, with the order of summation)
+  EXPECT_LT(ke, 2e-6 * ke_max);
+  EXPECT_LT(ke, 2e-6 * pe_scale);
   EXPECT_LT(max_overlap, 0.01);
   EXPECT_GT(st.contacts, 2 * N);  // a packed bed, not a gas
 }

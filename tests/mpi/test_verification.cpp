@@ -52,9 +52,10 @@ TEST(Verification, PoiseuilleProfileConvergesAtSecondOrder) {
   const double order = std::log(e[1] / e[2]) / std::log(2.0);
   if (test::rank_of(PETSC_COMM_WORLD) == 0)
     std::printf("  Poiseuille: max rel. error %.3e (8), %.3e (16), %.3e (32); observed order %.2f\n", e[0], e[1], e[2], order);
-  EXPECT_LT(e[2], 2e-3);
-  EXPECT_GT(order, 1.8);
-  EXPECT_LT(order, 2.3);
+  // discretisation error: 9.77e-4 at 32 cells, order 2.00 (the scheme is exactly second order here)
+  EXPECT_LT(e[2], 1.2e-3);
+  EXPECT_GT(order, 1.95);
+  EXPECT_LT(order, 2.05);
 }
 
 // A fixed bed (eps 0.4 of 1 mm spheres) across a 1-D channel: the pressure gradient inside the bed is
@@ -88,7 +89,8 @@ time: {end: 1, dt: 0.01}
     if (test::rank_of(PETSC_COMM_WORLD) == 0)
       std::printf("  Ergun U = %.2f m/s: dp = %.6e Pa, analytic %.6e Pa, rel. error %.2e\n", U, dp, grad * dz,
                   dp / (grad * dz) - 1);
-    EXPECT_NEAR(dp / (grad * dz), 1.0, 1e-6);
+    // the pressure solve's tolerance and round-off: measured 1.2e-12 at most
+    EXPECT_NEAR(dp / (grad * dz), 1.0, 1e-11);
   }
 }
 
@@ -124,7 +126,7 @@ time: {end: %g, cfl: 0.4}
     err = std::max(err, std::abs(T[i] - exact) / 100);
   }
   if (test::rank_of(PETSC_COMM_WORLD) == 0) std::printf("  erfc step: max |T - T_exact| / dT = %.3e\n", err);
-  EXPECT_LT(err, 5e-3);
+  EXPECT_LT(err, 2e-3);  // discretisation error (200 cells, CFL 0.4): measured 1.06e-3
 }
 
 // A closed rigid box of air heated uniformly at q: mass stays constant, T rises as q t/(rho cp) and the
@@ -149,11 +151,12 @@ solver: {mass_tol: 1e-13, pressure_rtol: 1e-12}
   const double T = diag::plane_average(sim.gas(), "T", 2, 0.05);
   const double p = diag::plane_average(sim.gas(), "p", 2, 0.05);
   if (test::rank_of(PETSC_COMM_WORLD) == 0)
-    std::printf("  closed box: mass change %.2e, T %.9f K (exact %.9f), p/(rho R T) - 1 = %.2e\n", m1 / m0 - 1, T,
-                T_exact, p / (rho0 * R_s * T_exact) - 1);
-  EXPECT_NEAR(m1 / m0, 1.0, 1e-11);
-  EXPECT_NEAR(T / T_exact, 1.0, 1e-10);
-  EXPECT_NEAR(p / (rho0 * R_s * T_exact), 1.0, 1e-9);
+    std::printf("  closed box: mass change %.2e, T %.9f K (exact %.9f, rel. error %.2e), p/(rho R T) - 1 = %.2e\n",
+                m1 / m0 - 1, T, T_exact, T / T_exact - 1, p / (rho0 * R_s * T_exact) - 1);
+  // round-off over 100 steps: measured up to 1.3e-15 (mass), 0 (T), 8.9e-16 (p)
+  EXPECT_NEAR(m1 / m0, 1.0, 2e-14);
+  EXPECT_NEAR(T / T_exact, 1.0, 2e-14);
+  EXPECT_NEAR(p / (rho0 * R_s * T_exact), 1.0, 2e-14);
 }
 
 // The same compressible case (hot inlet patch, outlet, gravity, Sutherland properties) on all ranks and on
@@ -199,7 +202,8 @@ solver: {mass_tol: 1e-13, pressure_rtol: 1e-12, pressure_atol: 1e-22, max_outer:
     }
     std::printf("  1 rank vs all: max |dT| = %.2e K, max |dp| = %.2e Pa (T_max %.1f K)\n", dT, dp, Tmax);
     EXPECT_GT(Tmax, 310.0);  // the hot gas has entered
-    EXPECT_LT(dT, 1e-8);
-    EXPECT_LT(dp, 1e-7);
+    // round-off in sums of another order (pressure solved to rtol 1e-12): measured 1.3e-12 K and 1.5e-11 Pa
+    EXPECT_LT(dT, 1e-11);
+    EXPECT_LT(dp, 1e-10);
   }
 }
