@@ -4,7 +4,7 @@ gravity: [0, 0, -9.81]
 domain:
   size: [0.21, 0.015, 0.4]        # width, depth, height [m]
 grid:
-  cells: [42, 1, 80]              # 5 mm cells, one across the depth
+  cells: [30, 1, 80]              # 7 mm across (the nozzle is two cells), 5 mm up, one across the depth
 gas:
   model: compressible
   viscosity: {model: sutherland, value: 1.716e-5, S: 110.4}

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <vector>
 
 #include "cfddem/app/simulation.hpp"
 #include "cfddem/core/log.hpp"
@@ -18,14 +19,20 @@ const char* kUsage =
     "usage: mpirun -np N cfddem [options] case.yaml [PETSc options]\n"
     "\n"
     "  case.yaml          run the case (see docs/case-format.md)\n"
-    "  --check case.yaml  validate the case and print it fully resolved (defaults, units); no run\n"
+    "  --check case.yaml  validate the case and print it fully resolved (defaults, units); no time step is\n"
+    "                     taken, but everything the run sets up first is checked: the grid and its split\n"
+    "                     between the ranks (run under mpirun -np N to check N), the particles (groups and\n"
+    "                     particles.file), cells against particle sizes, the skin, dt against t_c\n"
     "  --schema           print the case-format reference (Markdown, as in docs/case-format.md)\n"
     "  --version          print the version\n"
     "  --help             print this help\n"
     "\n"
     "PETSc options (e.g. -log_view, -ksp_monitor, -pc_type hypre) may follow on the command line or be given\n"
     "in the case's petsc: section; the command line wins. Results go to output.directory (default out/):\n"
-    "fields_*.h5 + fields.xdmf (ParaView), monitors.csv; see docs/output.md.\n";
+    "fields_*.h5 + fields.xdmf (ParaView), monitors.csv; see docs/output.md.\n"
+    "\n"
+    "Exit status: 0 done; 1 the case or a file it names is wrong (message names file, key, what is allowed);\n"
+    "2 an internal error on one rank (all ranks are stopped); 3 the run broke down (NaN, negative density, ...).\n";
 
 // Rank 0 reads the file; every rank parses the same text, so every rank raises the same InputError.
 std::string read_text(MPI_Comm comm, const std::string& path) {
@@ -49,6 +56,19 @@ std::string read_text(MPI_Comm comm, const std::string& path) {
   return text;
 }
 
+// PETSc options that nothing read are most likely misspelt: say so (as -options_left would, without the
+// table of all options).
+void report_unused_options(int rank) {
+  PetscInt n = 0;
+  char** names = nullptr;
+  char** values = nullptr;
+  if (PetscOptionsLeftGet(nullptr, &n, &names, &values)) return;
+  for (PetscInt i = 0; i < n && rank == 0; ++i)
+    std::cerr << "cfddem: warning: PETSc option -" << names[i] << (values[i] ? std::string(" ") + values[i] : "")
+              << " was not used (misspelt, or for a solver this case does not have)\n";
+  PetscOptionsLeftRestore(nullptr, &n, &names, &values);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -57,6 +77,7 @@ int main(int argc, char** argv) {
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   std::string case_path;
   bool check = false;
+  bool usage_error = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -76,7 +97,29 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (a == "--check") { check = true; continue; }
-    if (a.size() > 0 && a[0] != '-' && case_path.empty()) { case_path = a; continue; }
+    // Our options have two dashes, PETSc's one: an unknown --option is a typo or an option of a newer
+    // cfddem, and must not reach PETSc, which would ignore it and run the case as if it were not there.
+    if (a.rfind("--", 0) == 0) {
+      if (rank == 0) std::cerr << "cfddem: error: unknown option '" << a << "' (cfddem's options: --check, --schema, "
+                                  "--version, --help; PETSc options take one dash)\n";
+      usage_error = true;
+      break;
+    }
+    if (!a.empty() && a[0] != '-') {
+      if (case_path.empty()) {
+        case_path = a;
+        continue;
+      }
+      // a value of the PETSc option before it (-pc_type hypre), or a second case file
+      if (i > 1 && argv[i - 1][0] == '-' && argv[i - 1][1] != '-') continue;
+      if (rank == 0) std::cerr << "cfddem: error: '" << a << "': one case file per run (already given: '" << case_path << "')\n";
+      usage_error = true;
+      break;
+    }
+  }
+  if (usage_error) {
+    MPI_Finalize();
+    return 1;
   }
   if (case_path.empty()) {
     if (rank == 0) std::cerr << "cfddem: no case file given\n\n" << kUsage;
@@ -91,25 +134,36 @@ int main(int argc, char** argv) {
     MPI_Finalize();
     return 1;
   }
-  if (check) {
-    if (rank == 0) std::cout << config::resolved_text(cfg);
-    MPI_Finalize();
-    return 0;
-  }
   // Case options go in before PetscInitialize, which then inserts the command line over them.
   for (auto& [k, v] : cfg.petsc) {
     std::string key = k[0] == '-' ? k : "-" + k;
     PetscOptionsSetValue(nullptr, key.c_str(), v.empty() ? nullptr : v.c_str());
   }
-  if (PetscInitialize(&argc, &argv, nullptr, nullptr)) {
+  // PETSc sees only its own options: cfddem's (--check) and the case path stay out of its option table, so
+  // that what it reports unused is what the user gave it.
+  std::vector<char*> petsc_argv{argv[0]};
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]) != "--check" && argv[i] != case_path) petsc_argv.push_back(argv[i]);
+  int petsc_argc = static_cast<int>(petsc_argv.size());
+  petsc_argv.push_back(nullptr);
+  char** pargv = petsc_argv.data();
+  if (PetscInitialize(&petsc_argc, &pargv, nullptr, nullptr)) {
     MPI_Finalize();
     return 1;
   }
   return_freed_memory();
   int code = 0;
   try {
-    Simulation sim(PETSC_COMM_WORLD, cfg);
-    sim.run();
+    if (check) {
+      // Everything the run sets up before its first step, without output: what would stop the run at its
+      // start stops the check with the same message.
+      Simulation sim(PETSC_COMM_WORLD, cfg, RunOptions{false, false});
+      const std::string what = sim.describe();
+      if (rank == 0) std::cout << config::resolved_text(cfg) << what;
+    } else {
+      Simulation sim(PETSC_COMM_WORLD, cfg);
+      sim.run();
+    }
   } catch (const InputError& e) {  // raised collectively
     if (rank == 0) std::cerr << "cfddem: error: " << e.what() << "\n";
     code = 1;
@@ -122,6 +176,7 @@ int main(int argc, char** argv) {
     std::cerr.flush();
     MPI_Abort(MPI_COMM_WORLD, 2);
   }
+  if (!check) report_unused_options(rank);  // --check solves nothing, so uses no solver option
   PetscFinalize();
   MPI_Finalize();
   return code;

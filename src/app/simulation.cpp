@@ -1,5 +1,6 @@
 #include "cfddem/app/simulation.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 
@@ -45,8 +46,11 @@ dem::DemParams dem_params(const config::CaseConfig& cfg) {
   return p;
 }
 
-// The case's particle groups, inserted with ids from next on.
-void insert_groups(const config::CaseConfig& cfg, const comm::Decomposition& dec, dem::DemSolver& dem, particles::Id next) {
+// The case's particle groups, inserted with ids from next on. Returns the first id of each group and, last,
+// the id after the last group's.
+std::vector<particles::Id> insert_groups(const config::CaseConfig& cfg, const comm::Decomposition& dec,
+                                         dem::DemSolver& dem, particles::Id next) {
+  std::vector<particles::Id> first{next};
   for (size_t k = 0; k < cfg.particles.groups.size(); ++k) {
     const auto& g = cfg.particles.groups[k];
     dem::Species sp;
@@ -82,7 +86,13 @@ void insert_groups(const config::CaseConfig& cfg, const comm::Decomposition& dec
       next += dem::insert_random(dec, dem.particles(), sp, g.region.lo, g.region.hi, n,
                                  static_cast<std::uint64_t>(g.seed), next, key);
     }
+    if (next == first.back())
+      throw InputError(format("%s: %s.region inserts no particle (a lattice needs a region at least one diameter "
+                              "wide in every direction; random insertion a solids_fraction that gives one)",
+                              cfg.file.c_str(), key.c_str()));
+    first.push_back(next);
   }
+  return first;
 }
 
 }  // namespace
@@ -109,8 +119,23 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
       CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &top, 1, MPI_LONG_LONG, MPI_MAX, comm));
       next = top + 1;
     }
-    insert_groups(cfg_, *dec_, *dem_, next);
-    dem_->setup();
+    const std::vector<particles::Id> first = insert_groups(cfg_, *dec_, *dem_, next);
+    try {
+      dem_->setup();
+    } catch (const InputError& e) {  // the halo against the rank boxes, raised on every rank alike
+      throw InputError(cfg_.file + ": " + e.what());
+    }
+    // Each group is free of overlaps in itself, and a bed from a file has its own (settled) overlaps; but
+    // two sources put in the same place would start with overlaps of up to a diameter and explode.
+    const size_t sources = cfg_.particles.groups.size() + (cfg_.particles.file.empty() ? 0 : 1);
+    if (!cfg_.particles.frozen && sources > 1) {
+      auto source = [&first](particles::Id id) { return std::upper_bound(first.begin(), first.end(), id) - first.begin(); };
+      const long long n = dem_->count_overlaps(1e-6, [&](particles::Id a, particles::Id b) { return source(a) != source(b); });
+      if (n > 0)
+        throw InputError(format("%s: %lld pairs of particles from different sources (particles.groups, "
+                                "particles.file) overlap by more than 1e-6 of a diameter; give the groups regions "
+                                "apart from each other and from the file's bed", cfg_.file.c_str(), n));
+    }
     coupler_ = std::make_unique<coupling::Coupler>(*gas_, *dem_, cfg_);
     coupler_->deposit_volume();
     gas_->initialize(true);  // the initial gas state with the particles' gas fraction
@@ -133,6 +158,27 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
 }
 
 Simulation::~Simulation() = default;
+
+std::string Simulation::describe() {
+  int size = 1;
+  MPI_Comm_size(comm_, &size);
+  const Int3& n = grid_->cells();
+  const auto cuts = grid_->rank_cuts();
+  std::string s = format("# check passed: grid %d x %d x %d cells of %.4g x %.4g x %.4g m, split %d x %d x %d "
+                         "between %d rank%s\n", static_cast<int>(n[0]), static_cast<int>(n[1]), static_cast<int>(n[2]),
+                         grid_->h()[0], grid_->h()[1], grid_->h()[2], static_cast<int>(cuts[0].size() - 1),
+                         static_cast<int>(cuts[1].size() - 1), static_cast<int>(cuts[2].size() - 1), size,
+                         size > 1 ? "s" : "");
+  if (dem_) {
+    const auto st = dem_->stats();
+    if (cfg_.particles.frozen)
+      s += format("#   particles: %lld, frozen (fixed bed)\n", st.count);
+    else
+      s += format("#   particles: %lld, collision time %.4e s, DEM dt %.4e s (t_c/%.1f), skin %.4e m\n", st.count,
+                  dem_->collision_time(), dem_dt_, dem_->collision_time() / dem_dt_, dem_->skin());
+  }
+  return s;
+}
 
 void Simulation::record_bubbles(Real dt) {
   diag::ParticleHeat ph;

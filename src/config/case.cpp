@@ -1,6 +1,9 @@
 // The one declaration of every case key. docs/case-format.md is generated from it (cfddem --schema).
 #include "cfddem/config/case.hpp"
 
+#include "cfddem/core/log.hpp"
+
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -31,7 +34,7 @@ void declare_patch(Section& s, Patch& p) {
   s.key("min", p.lo).required().unit("m").help("lower corner in the face's tangential coordinates (x face: y, z; y face: z, x; z face: x, y)");
   s.key("max", p.hi).required().unit("m").help("upper corner in the face's tangential coordinates");
   s.real("mass_flux", p.mass_flux).def(-1).unit("kg/(m^2 s)").help("superficial mass flux into the domain; < 0: use velocity");
-  s.real("velocity", p.velocity).def(0).unit("m/s").help("superficial normal velocity into the domain (when mass_flux < 0)");
+  s.real("velocity", p.velocity).def(0).ge(0).unit("m/s").help("superficial normal velocity into the domain (when mass_flux < 0)");
   s.real("temperature", p.temperature).def(300).gt(0).unit("K").help("temperature of the injected gas");
   s.real("start", p.start).def(0).ge(0).unit("s").help("time the patch switches on");
   s.real("end", p.end).def(1e30).ge(0).unit("s").help("time the patch switches off");
@@ -54,7 +57,7 @@ void declare_face(Section& s, FaceConfig& f) {
       .help("wall: zero heat flux, or fixed temperature");
   s.real("temperature", f.temperature).def(300).gt(0).unit("K")
       .help("wall temperature (thermal: temperature), inlet gas temperature, or outlet backflow temperature");
-  s.real("velocity", f.velocity).def(0).unit("m/s").help("inlet: superficial normal velocity into the domain");
+  s.real("velocity", f.velocity).def(0).ge(0).unit("m/s").help("inlet: superficial normal velocity into the domain");
   s.real("mass_flux", f.mass_flux).def(-1).unit("kg/(m^2 s)").help("inlet: superficial mass flux into the domain; < 0: use velocity");
   s.real("ramp", f.ramp).def(0).ge(0).unit("s")
       .help("inlet: the face's velocity or mass flux rises linearly from 0 to its value over this time (slow "
@@ -65,6 +68,35 @@ void declare_face(Section& s, FaceConfig& f) {
     c.require(f.patches.empty() || f.kind == FaceKind::Wall || f.kind == FaceKind::Inlet, "patches",
               "patches are allowed on wall and inlet faces only");
   });
+}
+
+// A patch selects the face cells whose centres lie inside it, so the area it injects through is that of
+// whole cells: a patch whose edges are not on cell faces would inject through a different area than the
+// one given (and a patch narrower than a cell through none at all, or a whole cell).
+void check_patches(const Checker& c, const CaseConfig& cfg) {
+  for (int f = 0; f < 6; ++f) {
+    const int d = f / 2, t[2] = {(d + 1) % 3, (d + 2) % 3};
+    const auto& patches = cfg.boundaries.faces[f].patches;
+    for (size_t k = 0; k < patches.size(); ++k) {
+      const std::string key = format("boundaries.%s.patches[%d]", kFaceNames[f], static_cast<int>(k));
+      for (int a = 0; a < 2; ++a) {
+        const int dir = t[a];
+        const Real o = cfg.domain.origin[dir], L = cfg.domain.size[dir], h = L / cfg.grid.cells[dir];
+        const Real lo = std::max(patches[k].lo[a], o), hi = std::min(patches[k].hi[a], o + L);
+        if (hi <= lo)
+          c.fail("boundaries", format("%s: the patch [%g, %g] m along %c lies outside the face ([%g, %g] m)", key.c_str(),
+                                      patches[k].lo[a], patches[k].hi[a], "xyz"[dir], o, o + L));
+        for (Real e : {lo, hi}) {
+          const Real cells = (e - o) / h;
+          if (std::abs(cells - std::round(cells)) > 1e-6)
+            c.fail("boundaries", format("%s: the patch edge at %c = %g m is not on a cell face (cells of %g m from %g m; "
+                                        "nearest faces %g and %g m); a patch injects through whole cells, so its "
+                                        "edges must lie on cell faces or outside the face", key.c_str(), "xyz"[dir], e,
+                                        h, o, o + std::floor(cells) * h, o + std::ceil(cells) * h));
+        }
+      }
+    }
+  }
 }
 
 }  // namespace
@@ -205,9 +237,17 @@ void declare(Section& s, CaseConfig& cfg) {
   Section& pw = par.section("walls", "the six box faces as particle walls (outlet faces are open: particles leaving are removed and counted)");
   for (int f = 0; f < 6; ++f) {
     Section& w = pw.section(kFaceNames[f], std::string("contact with the wall at ") + kFaceNames[f]);
-    w.real("e_n", cfg.particles.walls[f].e_n).def(-1).le(1).help("normal restitution; < 0: as particle-particle");
-    w.real("beta_0", cfg.particles.walls[f].beta_0).def(-1).le(1).help("tangential restitution; < 0: as particle-particle");
-    w.real("mu_f", cfg.particles.walls[f].mu_f).def(-1).help("friction coefficient; < 0: as particle-particle");
+    auto& wc = cfg.particles.walls[f];
+    // -1, the default, stands for "as particle-particle"; any other value must be a valid coefficient (a wall
+    // e_n of 0 used to be taken as unset without a word).
+    w.real("e_n", wc.e_n).def(-1).le(1).help("normal restitution, in (0, 1]; -1 (the default): as particle-particle");
+    w.real("beta_0", wc.beta_0).def(-1).le(1).help("tangential restitution, in [0, 1]; -1 (the default): as particle-particle");
+    w.real("mu_f", wc.mu_f).def(-1).help("friction coefficient, >= 0; -1 (the default): as particle-particle");
+    w.check([&wc](const Checker& c) {
+      c.require(wc.e_n == -1 || wc.e_n > 0, "e_n", "a wall's e_n must be in (0, 1], or left out to take particles.contact.e_n");
+      c.require(wc.beta_0 == -1 || wc.beta_0 >= 0, "beta_0", "a wall's beta_0 must be in [0, 1], or left out to take particles.contact.beta_0");
+      c.require(wc.mu_f == -1 || wc.mu_f >= 0, "mu_f", "a wall's mu_f must be >= 0, or left out to take particles.contact.mu_f");
+    });
   }
   par.flag("frozen", cfg.particles.frozen).def(false).help("fixed bed: the particles stay in place (no contact search, no integration, no dt limit from contacts)");
   par.real("skin", cfg.particles.skin).def(0).ge(0).unit("m").help("Verlet skin of the neighbour lists; 0: a tenth of the largest diameter");
@@ -239,6 +279,9 @@ void declare(Section& s, CaseConfig& cfg) {
           c.fail("particles", "particles with periodic boundaries are not supported yet (boundaries." + std::string(kFaceNames[f]) + ")");
     if (cfg.gas.model == GasModel::Incompressible && cfg.gas.heat_source != 0)
       c.fail("gas", "gas.heat_source needs the compressible model (an incompressible gas cannot expand)");
+    if (cfg.output.bubbles.interval > 0 && !cfg.gas.energy)
+      c.fail("output", "output.bubbles needs the energy equation (gas.energy: true)");
+    check_patches(c, cfg);
   });
 }
 

@@ -462,6 +462,19 @@ DemStats DemSolver::stats() const {
   return s;
 }
 
+long long DemSolver::count_overlaps(Real fraction, const std::function<bool(particles::Id, particles::Id)>& counts) const {
+  const size_t n = p_.n_owned();
+  long long cnt = 0;
+  for (const Pair& q : pairs_) {
+    const std::uint32_t a = q.a, b = q.b;
+    if (a >= n || !counts(p_.id[a], p_.id[b])) continue;  // each pair once, as in stats()
+    Vec3 dx{p_.x[b][0] - p_.x[a][0], p_.x[b][1] - p_.x[a][1], p_.x[b][2] - p_.x[a][2]};
+    cnt += 0.5 * (p_.d[a] + p_.d[b]) - std::sqrt(dot(dx, dx)) > fraction * std::min(p_.d[a], p_.d[b]);
+  }
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &cnt, 1, MPI_LONG_LONG, MPI_SUM, dec_.comm()));
+  return cnt;
+}
+
 size_t DemSolver::bytes() const {
   return p_.bytes() + pairs_.capacity() * sizeof(Pair) + wp_.capacity() * 4 + (ws_.capacity() +
          x_build_.capacity()) * sizeof(Vec3) + wf_.capacity();

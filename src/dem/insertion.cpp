@@ -23,7 +23,10 @@ long long insert_lattice(const comm::Decomposition& dec, particles::ParticleStor
                          const Vec3& lo, const Vec3& hi, Real spacing, particles::Id first_id) {
   const Real dmax = *std::max_element(sp.diameters.begin(), sp.diameters.end());
   long long n[3];
-  for (int d = 0; d < 3; ++d) n[d] = std::max(0LL, static_cast<long long>(std::floor((hi[d] - lo[d] - dmax) / spacing)) + 1);
+  // A region exactly one diameter (or k spacings plus one) wide holds its row whatever the rounding of
+  // hi - lo: 1e-9 of a spacing of slack.
+  for (int d = 0; d < 3; ++d)
+    n[d] = std::max(0LL, static_cast<long long>(std::floor((hi[d] - lo[d] - dmax) / spacing + 1e-9)) + 1);
   for (long long k = 0; k < n[2]; ++k)
     for (long long j = 0; j < n[1]; ++j)
       for (long long i = 0; i < n[0]; ++i) {

@@ -2,7 +2,12 @@
 
 #include <petscviewerhdf5.h>
 
+#include <hdf5.h>
+
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "cfddem/core/log.hpp"
 #include "cfddem/io/snapshot.hpp"
@@ -19,21 +24,129 @@ void put(PetscViewer v, MPI_Comm comm, const char* name, int bs, PetscInt n, con
   CFD_PETSC(VecDestroy(&x));
 }
 
-// Reads rows [first, first + n) of dataset /particles/<name> (bs columns) on this rank.
-std::vector<Real> get(PetscViewer v, MPI_Comm comm, const char* name, int bs, PetscInt n) {
-  Vec x;
-  CFD_PETSC(VecCreate(comm, &x));
-  CFD_PETSC(VecSetSizes(x, bs * n, PETSC_DETERMINE));
-  CFD_PETSC(VecSetBlockSize(x, bs));
-  CFD_PETSC(VecSetType(x, VECMPI));
-  CFD_PETSC(PetscObjectSetName(reinterpret_cast<PetscObject>(x), name));
-  CFD_PETSC(VecLoad(x, v));
-  const PetscScalar* a;
-  CFD_PETSC(VecGetArrayRead(x, &a));
-  std::vector<Real> out(a, a + bs * n);
-  CFD_PETSC(VecRestoreArrayRead(x, &a));
-  CFD_PETSC(VecDestroy(&x));
-  return out;
+// HDF5 errors are ours to report: no library stack dump on stderr while a particle file is checked.
+class QuietHdf5 {
+ public:
+  QuietHdf5() {
+    H5Eget_auto2(H5E_DEFAULT, &fn_, &data_);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
+  ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, fn_, data_); }
+
+ private:
+  H5E_auto2_t fn_ = nullptr;
+  void* data_ = nullptr;
+};
+
+// Rank 0's view of a particle file, opened with HDF5 itself: every dataset is checked for presence, shape,
+// type and values before any rank takes its rows, so that a damaged or foreign file stops every rank with one
+// message naming the file and the dataset (rather than a PETSc error on some ranks).
+class ParticleFileReader {
+ public:
+  ParticleFileReader(std::string path, std::string key) : path_(std::move(path)), key_(std::move(key)) {}
+  ~ParticleFileReader() {
+    if (f_ >= 0) H5Fclose(f_);
+  }
+  std::string where(const std::string& what) const { return key_ + ": '" + path_ + "': " + what; }
+
+  // Opens the file and reads the attributes of /particles; returns the problem, or "".
+  std::string open() {
+    if (!std::filesystem::exists(path_)) return key_ + ": particle file '" + path_ + "' does not exist";
+    if (H5Fis_hdf5(path_.c_str()) <= 0) return where("not an HDF5 file (or not readable, or truncated)");
+    f_ = H5Fopen(path_.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (f_ < 0) return where("cannot be opened as HDF5 (truncated or corrupt)");
+    if (H5Lexists(f_, "/particles", H5P_DEFAULT) <= 0 || H5Aexists_by_name(f_, "/particles", "count", H5P_DEFAULT) <= 0)
+      return where("no /particles group with a count written by cfddem (a snapshot or a checkpoint is needed)");
+    double count = 0, has_contacts = 0, contacts_total = 0;
+    for (auto [name, dst] : {std::pair{"count", &count}, {"has_contacts", &has_contacts}, {"contacts_total", &contacts_total}}) {
+      if (std::string(name) != "count" && H5Aexists_by_name(f_, "/particles", name, H5P_DEFAULT) <= 0)
+        return where(std::string("attribute /particles/") + name + " is missing");
+      const hid_t a = H5Aopen_by_name(f_, "/particles", name, H5P_DEFAULT, H5P_DEFAULT);
+      const herr_t r = a < 0 ? -1 : H5Aread(a, H5T_NATIVE_DOUBLE, dst);
+      if (a >= 0) H5Aclose(a);
+      if (r < 0) return where(std::string("attribute /particles/") + name + " cannot be read");
+    }
+    auto whole = [](double v) { return std::isfinite(v) && v >= 0 && v < 9e15 && v == std::floor(v); };
+    if (!whole(count) || count < 1)
+      return where(format("attribute /particles/count is %g; it must be a whole number of particles, at least 1", count));
+    if (!whole(contacts_total) || (has_contacts != 0 && has_contacts != 1))
+      return where("attributes /particles/has_contacts and contacts_total are damaged");
+    total = static_cast<long long>(count);
+    contacts = has_contacts != 0;
+    m_total = static_cast<long long>(contacts_total);
+    return "";
+  }
+
+  // Reads dataset /particles/<name> of rows x bs values into out; returns the problem, or "".
+  std::string read(const char* name, int bs, long long rows, std::vector<double>& out) const {
+    const std::string ds_name = std::string("/particles/") + name;
+    const std::string ds = "dataset " + ds_name;
+    if (H5Lexists(f_, ds_name.c_str(), H5P_DEFAULT) <= 0) {
+      const bool thermal = ds_name == "/particles/temperature" || ds_name == "/particles/heat_capacity";
+      return where(ds + " is missing" + (thermal ? " (the case solves the gas energy equation, gas.energy: true, so "
+                                                   "its particles need temperatures and heat capacities)" : ""));
+    }
+    const hid_t d = H5Dopen2(f_, ds_name.c_str(), H5P_DEFAULT);
+    if (d < 0) return where(ds + " cannot be opened (corrupt)");
+    std::string err;
+    const hid_t space = H5Dget_space(d), type = H5Dget_type(d);
+    hsize_t dims[3] = {0, 0, 0};
+    const int nd = space < 0 ? -1 : H5Sget_simple_extent_ndims(space);
+    if (nd >= 1 && nd <= 2) H5Sget_simple_extent_dims(space, dims, nullptr);
+    const bool shape_ok = (nd == 1 && bs == 1 && dims[0] == static_cast<hsize_t>(rows)) ||
+                          (nd == 2 && dims[0] == static_cast<hsize_t>(rows) && dims[1] == static_cast<hsize_t>(bs));
+    if (!shape_ok) {
+      std::string shape = "(";
+      for (int k = 0; k < nd && k < 3; ++k) shape += (k ? ", " : "") + std::to_string(dims[k]);
+      err = where(format("%s has shape %s), expected (%lld, %d)", ds.c_str(), nd < 0 ? "(unknown" : shape.c_str(), rows, bs));
+    } else if (type < 0 || H5Tget_class(type) != H5T_FLOAT) {
+      err = where(ds + " does not hold floating-point values");
+    } else {
+      out.resize(static_cast<size_t>(rows) * bs);
+      if (rows > 0 && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
+        err = where(ds + " cannot be read (the file is truncated or corrupt)");
+    }
+    if (type >= 0) H5Tclose(type);
+    if (space >= 0) H5Sclose(space);
+    H5Dclose(d);
+    return err;
+  }
+
+  long long total = 0, m_total = 0;
+  bool contacts = false;
+
+ private:
+  std::string path_, key_;
+  hid_t f_ = -1;
+};
+
+// The first value of a (rows x bs) array that fails ok(), as a message naming the dataset and the row.
+template <class Ok>
+std::string first_bad(const ParticleFileReader& r, const char* name, const std::vector<double>& a, int bs, Ok ok,
+                      const char* rule) {
+  for (size_t k = 0; k < a.size(); ++k)
+    if (!ok(a[k]))
+      return r.where(format("dataset /particles/%s, row %zu: %.17g; %s", name, k / static_cast<size_t>(bs), a[k], rule));
+  return "";
+}
+
+// Sends rank r its rows [first_r, first_r + rows[r]) of a (total x bs) array held by rank 0. Collective.
+std::vector<double> scatter_rows(MPI_Comm comm, const std::vector<double>& all, int bs, const std::vector<long long>& rows) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  std::vector<int> counts(static_cast<size_t>(size)), displs(static_cast<size_t>(size));
+  long long off = 0;
+  for (int r = 0; r < size; ++r) {
+    if (rows[r] * bs > std::numeric_limits<int>::max() || off > std::numeric_limits<int>::max())
+      throw Error("particle file: too many rows for MPI_Scatterv on one rank");
+    counts[r] = static_cast<int>(rows[r] * bs);
+    displs[r] = static_cast<int>(off);
+    off += rows[r] * bs;
+  }
+  std::vector<double> mine(static_cast<size_t>(counts[rank]));
+  CFD_MPI(MPI_Scatterv(all.data(), counts.data(), displs.data(), MPI_DOUBLE, mine.data(), counts[rank], MPI_DOUBLE, 0, comm));
+  return mine;
 }
 
 }  // namespace
@@ -97,67 +210,127 @@ void write_particle_checkpoint(MPI_Comm comm, const std::string& path, dem::DemS
 }
 
 long long read_particles(MPI_Comm comm, const std::string& path, const std::string& key, dem::DemSolver& dem) {
-  int ok = std::filesystem::exists(path) ? 1 : 0;
-  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, comm));
-  if (!ok) throw InputError(key + ": particle file '" + path + "' does not exist");
-  PetscViewer v;
-  CFD_PETSC(PetscViewerHDF5Open(comm, path.c_str(), FILE_MODE_READ, &v));
-  PetscBool has;
-  CFD_PETSC(PetscViewerHDF5HasAttribute(v, "/particles", "count", &has));
-  if (!has) {
-    PetscViewerDestroy(&v);
-    throw InputError(key + ": '" + path + "' has no /particles group written by cfddem (a snapshot or a checkpoint)");
-  }
-  double count_d = 0;
-  PetscInt has_contacts = 0, m_total = 0;
-  CFD_PETSC(PetscViewerHDF5ReadAttribute(v, "/particles", "count", PETSC_DOUBLE, nullptr, &count_d));
-  CFD_PETSC(PetscViewerHDF5ReadAttribute(v, "/particles", "has_contacts", PETSC_INT, nullptr, &has_contacts));
-  CFD_PETSC(PetscViewerHDF5ReadAttribute(v, "/particles", "contacts_total", PETSC_INT, nullptr, &m_total));
-  const long long total = static_cast<long long>(count_d);
-  int rank, size;
+  int rank = 0, size = 1;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &size);
-  const PetscInt n = static_cast<PetscInt>(total / size + (rank < total % size ? 1 : 0));
-  CFD_PETSC(PetscViewerHDF5PushGroup(v, "/particles"));
-  // One dataset at a time, straight into the store (the peak is one dataset's Vec, not the whole file).
   auto& p = dem.particles();
-  const size_t first = p.n_owned();
+  const Vec3 lo = dem.decomposition().domain_lo(), hi = dem.decomposition().domain_hi();
+  QuietHdf5 quiet;
+  ParticleFileReader r(path, key);
+  // Every step below runs on every rank: rank 0 reads and checks, then all ranks learn whether it failed.
+  std::string err = rank == 0 ? r.open() : "";
+  throw_input_error_if_any(comm, err);
+  long long head[3] = {r.total, r.contacts, r.m_total};
+  CFD_MPI(MPI_Bcast(head, 3, MPI_LONG_LONG, 0, comm));
+  const long long total = head[0], m_total = head[2];
+  const bool has_contacts = head[1] != 0;
+  std::vector<long long> rows(static_cast<size_t>(size));
+  for (int q = 0; q < size; ++q) rows[q] = total / size + (q < total % size ? 1 : 0);
+  const size_t first = p.n_owned(), n = static_cast<size_t>(rows[rank]);
   p.resize(first + n);
   p.set_n_owned(first + n);
-  auto load = [&](const char* name, int bs, auto&& put) {
-    const std::vector<Real> a = get(v, comm, name, bs, n);
-    for (PetscInt i = 0; i < n; ++i) put(first + i, &a[static_cast<size_t>(bs) * i]);
+
+  auto finite = [](double v) { return std::isfinite(v); };
+  auto positive = [](double v) { return std::isfinite(v) && v > 0; };
+  std::vector<double> all, diameter;  // rank 0 only
+  // Reads one dataset on rank 0, checks it with check(all) there, and hands every rank its rows.
+  auto load = [&](const char* name, int bs, auto&& check, auto&& put) {
+    all.clear();
+    std::string e;
+    if (rank == 0) {
+      e = r.read(name, bs, total, all);
+      if (e.empty()) e = check(all);
+    }
+    throw_input_error_if_any(comm, e);
+    const std::vector<double> mine = scatter_rows(comm, all, bs, rows);
+    for (size_t i = 0; i < n; ++i) put(first + i, &mine[static_cast<size_t>(bs) * i]);
   };
-  load("id", 1, [&](size_t i, const Real* a) { p.id[i] = static_cast<particles::Id>(a[0]); });
-  load("position", 3, [&](size_t i, const Real* a) { p.x[i] = {a[0], a[1], a[2]}; });
-  load("velocity", 3, [&](size_t i, const Real* a) { p.v[i] = {a[0], a[1], a[2]}; });
-  load("omega", 3, [&](size_t i, const Real* a) { p.w[i] = {a[0], a[1], a[2]}; });
-  load("diameter", 1, [&](size_t i, const Real* a) { p.d[i] = a[0]; });
-  load("mass", 1, [&](size_t i, const Real* a) { p.m[i] = a[0]; });
+  load("id", 1, [&](const std::vector<double>& a) {
+    std::string e = first_bad(r, "id", a, 1, [](double v) { return std::isfinite(v) && v >= 0 && v < 9e15 && v == std::floor(v); },
+                              "ids are whole numbers >= 0");
+    if (!e.empty()) return e;
+    std::vector<double> sorted(a);
+    std::sort(sorted.begin(), sorted.end());
+    const auto dup = std::adjacent_find(sorted.begin(), sorted.end());
+    return dup == sorted.end() ? std::string() : r.where(format("dataset /particles/id: id %.0f occurs more than once", *dup));
+  }, [&](size_t i, const double* a) { p.id[i] = static_cast<particles::Id>(a[0]); });
+  load("position", 3, [&](const std::vector<double>& a) {
+    for (size_t k = 0; k < a.size(); ++k)
+      if (!std::isfinite(a[k]) || a[k] < lo[k % 3] || a[k] > hi[k % 3])
+        return r.where(format("dataset /particles/position, row %zu: %c = %.17g m is %s the case's domain [%g, %g] m",
+                              k / 3, "xyz"[k % 3], a[k], std::isfinite(a[k]) ? "outside" : "not finite, and not in",
+                              lo[k % 3], hi[k % 3]));
+    return std::string();
+  }, [&](size_t i, const double* a) { p.x[i] = {a[0], a[1], a[2]}; });
+  load("velocity", 3, [&](const std::vector<double>& a) { return first_bad(r, "velocity", a, 3, finite, "values must be finite"); },
+       [&](size_t i, const double* a) { p.v[i] = {a[0], a[1], a[2]}; });
+  load("omega", 3, [&](const std::vector<double>& a) { return first_bad(r, "omega", a, 3, finite, "values must be finite"); },
+       [&](size_t i, const double* a) { p.w[i] = {a[0], a[1], a[2]}; });
+  load("diameter", 1, [&](const std::vector<double>& a) {
+    diameter = a;
+    return first_bad(r, "diameter", a, 1, positive, "diameters must be > 0");
+  }, [&](size_t i, const double* a) { p.d[i] = a[0]; });
+  // The file holds no density; a mass whose density m / (pi d^3/6) is outside 1..1e5 kg/m^3 belongs to
+  // another diameter (a unit slip, a damaged row) and would give contact and drag forces that make no sense.
+  load("mass", 1, [&](const std::vector<double>& a) {
+    for (size_t k = 0; k < a.size(); ++k) {
+      const double rho = a[k] / particles::sphere_volume(diameter[k]);
+      if (!(std::isfinite(a[k]) && a[k] > 0 && rho >= 1 && rho <= 1e5))
+        return r.where(format("dataset /particles/mass, row %zu: %.17g kg with diameter %.17g m is a density of %.6g "
+                              "kg/m^3; masses must be > 0 and match the diameter at a density of 1 to 1e5 kg/m^3",
+                              k, a[k], diameter[k], rho));
+    }
+    return std::string();
+  }, [&](size_t i, const double* a) { p.m[i] = a[0]; });
   if (p.thermal()) {
-    load("temperature", 1, [&](size_t i, const Real* a) { p.T[i] = a[0]; });
-    load("heat_capacity", 1, [&](size_t i, const Real* a) { p.cp[i] = a[0]; });
+    load("temperature", 1, [&](const std::vector<double>& a) { return first_bad(r, "temperature", a, 1, positive, "temperatures must be > 0 K"); },
+         [&](size_t i, const double* a) { p.T[i] = a[0]; });
+    load("heat_capacity", 1, [&](const std::vector<double>& a) { return first_bad(r, "heat_capacity", a, 1, positive, "heat capacities must be > 0"); },
+         [&](size_t i, const double* a) { p.cp[i] = a[0]; });
   }
   particles::ContactMemos memos;
   memos.start.assign(first + 1, 0);  // particles already present carry no history
   if (has_contacts) {
-    const auto count = get(v, comm, "contact_count", 1, n);
-    long long mine = 0;
-    for (auto c : count) mine += static_cast<long long>(c);
-    std::vector<Real> rows;
-    if (m_total > 0) rows = get(v, comm, "contacts", 4, static_cast<PetscInt>(mine));
-    memos.e.reserve(static_cast<size_t>(mine));
+    std::vector<double> count_all;
+    std::vector<long long> contact_rows(static_cast<size_t>(size), 0);
+    std::string e;
+    if (rank == 0) {
+      e = r.read("contact_count", 1, total, count_all);
+      if (e.empty())
+        e = first_bad(r, "contact_count", count_all, 1, [](double v) { return std::isfinite(v) && v >= 0 && v < 1e6 && v == std::floor(v); },
+                      "contact counts are whole numbers >= 0");
+      long long k = 0, sum = 0;
+      for (int q = 0; q < size && e.empty(); ++q)
+        for (long long i = 0; i < rows[q]; ++i, ++k) {
+          contact_rows[q] += static_cast<long long>(count_all[k]);
+          sum += static_cast<long long>(count_all[k]);
+        }
+      if (e.empty() && sum != m_total)
+        e = r.where(format("dataset /particles/contact_count sums to %lld, but attribute contacts_total is %lld", sum, m_total));
+    }
+    throw_input_error_if_any(comm, e);
+    const std::vector<double> count = scatter_rows(comm, count_all, 1, rows);
+    CFD_MPI(MPI_Bcast(contact_rows.data(), size, MPI_LONG_LONG, 0, comm));
+    std::vector<double> rows_all;
+    if (rank == 0 && m_total > 0) {
+      e = r.read("contacts", 4, m_total, rows_all);
+      for (size_t k = 0; e.empty() && k < rows_all.size(); ++k)
+        if (!std::isfinite(rows_all[k]) || (k % 4 == 0 && (rows_all[k] < particles::wall_partner(5) || rows_all[k] != std::floor(rows_all[k]))))
+          e = r.where(format("dataset /particles/contacts, row %zu: %.17g; partners are whole ids (or wall codes -1 to "
+                             "-6) and springs finite", k / 4, rows_all[k]));
+    }
+    throw_input_error_if_any(comm, e);
+    const std::vector<double> mine = scatter_rows(comm, rows_all, 4, contact_rows);
+    memos.e.reserve(mine.size() / 4);
     size_t k = 0;
-    for (PetscInt i = 0; i < n; ++i) {
+    for (size_t i = 0; i < n; ++i) {
       for (long long c = 0; c < static_cast<long long>(count[i]); ++c, k += 4)
-        memos.e.push_back({static_cast<particles::Id>(rows[k]), {rows[k + 1], rows[k + 2], rows[k + 3]}});
+        memos.e.push_back({static_cast<particles::Id>(mine[k]), {mine[k + 1], mine[k + 2], mine[k + 3]}});
       memos.start.push_back(static_cast<std::uint32_t>(memos.e.size()));
     }
   } else {
     memos.start.resize(first + n + 1, 0);
   }
-  CFD_PETSC(PetscViewerHDF5PopGroup(v));
-  CFD_PETSC(PetscViewerDestroy(&v));
   dem.set_memos(std::move(memos));
   return total;
 }

@@ -45,11 +45,11 @@ boundaries:
     velocity: 0.3
     temperature: 300
     patches:
-    - min:
-      - 0.098
+    - min:           # the two 5 mm cells whose centres lay inside the 1.4 cm nozzle of hot_jet before
+      - 0.1          # patch edges had to lie on cell faces
       - 0.0
       max:
-      - 0.112
+      - 0.11
       - 0.015
       mass_flux: 17.55
       temperature: 700

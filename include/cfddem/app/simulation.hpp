@@ -40,6 +40,9 @@ class Simulation {
   coupling::Coupler* coupler() { return coupler_.get(); }  // null without particles
   const grid::Grid& grid() const { return *grid_; }
   Real time() const { return t_; }
+  // What the set-up produced (grid and its split, particles, the time steps' limits), for --check.
+  // Collective.
+  std::string describe();
 
  private:
   MPI_Comm comm_;

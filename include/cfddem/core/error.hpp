@@ -25,6 +25,10 @@ class BreakdownError : public Error {
   using Error::Error;
 };
 
+// Collective: when any rank's message is not empty, every rank throws InputError with the message of the
+// lowest such rank (an error found in one rank's share of the data stops all ranks alike, cleanly).
+void throw_input_error_if_any(MPI_Comm comm, const std::string& message);
+
 [[noreturn]] void throw_petsc(PetscErrorCode ierr, const char* call, const char* file, int line);
 
 }  // namespace cfddem

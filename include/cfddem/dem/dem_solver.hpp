@@ -12,6 +12,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "cfddem/comm/exchange.hpp"
@@ -53,6 +54,7 @@ class DemSolver {
   particles::ParticleStore& particles() { return p_; }
   const particles::ParticleStore& particles() const { return p_; }
   const DemParams& params() const { return par_; }
+  const comm::Decomposition& decomposition() const { return dec_; }
 
   // Collective: sends the particles added on each rank (anywhere in the domain) to their owners, builds
   // the halo and the neighbour lists. Call after adding particles, before stepping.
@@ -67,6 +69,9 @@ class DemSolver {
   Real collision_time() const;
   // Collective.
   DemStats stats() const;
+  // Collective: pairs overlapping by more than `fraction` of the smaller diameter among those for which
+  // counts(id_a, id_b) holds, each pair once (after setup(); a frozen bed has no lists and counts none).
+  long long count_overlaps(Real fraction, const std::function<bool(particles::Id, particles::Id)>& counts) const;
 
   // Contact history of owned particles (as migration carries it), for checkpoints and tests: a contact
   // between two owned particles is in both particles' lists.

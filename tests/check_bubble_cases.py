@@ -1,0 +1,52 @@
+#!/usr/bin/python3
+"""Every case in cases/bubble can run: each bed preparation passes `cfddem --check` at 2 ranks (the grid
+split, the inserted particles, cells against particle sizes, the skin, dt against t_c), and each injection
+case passes it starting from a bed its preparation case writes. The preparation is run for a single short
+step here (its first snapshot holds the inserted bed) instead of the minutes to settle it; only time.end and
+output.directory change. Usage: check_bubble_cases.py MPIEXEC CFDDEM CASEDIR
+"""
+import glob
+import os
+import subprocess
+import sys
+
+import yaml
+
+mpiexec, cfddem, casedir = sys.argv[1:4]
+mpirun = [mpiexec, "-np", "2", "--oversubscribe", cfddem]
+
+
+def run(args, what):
+    r = subprocess.run(mpirun + args, capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit(f"{what}: exit {r.returncode}\n{r.stdout[-2000:]}{r.stderr[-3000:]}")
+    return r.stdout
+
+
+beds = {}
+for path in sorted(glob.glob(os.path.join(casedir, "bed_*.yaml"))):
+    name = os.path.splitext(os.path.basename(path))[0]
+    out = run(["--check", path], path)
+    print(f"{name}: " + " ".join(line for line in out.splitlines() if line.startswith("# check")))
+    case = yaml.safe_load(open(path))
+    case["time"]["end"] = 1e-7  # one step: the snapshot at t = 0 holds the inserted bed
+    case["output"] = {"directory": f"beds/{name}", "progress_seconds": 1e9}
+    short = f"{name}_short.yaml"
+    with open(short, "w") as f:
+        yaml.safe_dump(case, f)
+    run([short], short)
+    beds[os.path.join("out", "bubble", name, "checkpoint.h5")] = f"beds/{name}/fields_000000.h5"
+
+count = 0
+for path in sorted(glob.glob(os.path.join(casedir, "[0-9]*.yaml"))):
+    case = yaml.safe_load(open(path))
+    bed = case["particles"]["file"]
+    if bed not in beds:
+        sys.exit(f"{path}: particles.file '{bed}' is written by no preparation case in {casedir}")
+    case["particles"]["file"] = beds[bed]
+    copy = os.path.basename(path)
+    with open(copy, "w") as f:
+        yaml.safe_dump(case, f)
+    run(["--check", copy], f"{path} (from {beds[bed]})")
+    count += 1
+print(f"{len(beds)} preparation and {count} injection cases pass --check at 2 ranks")
