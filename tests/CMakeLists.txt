@@ -4,7 +4,7 @@ add_executable(cfddem_tests mpi_main.cpp unit/test_schema.cpp unit/test_models.c
 target_link_libraries(cfddem_tests PRIVATE cfddem_app GTest::gtest)
 
 set(_mpi_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
-set(_mpirun ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG})
+set(_mpirun ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG})  # a list: not inside "sh -c" strings
 set(_cfddem $<TARGET_FILE:cfddem>)
 set(_data ${CMAKE_CURRENT_SOURCE_DIR}/data)
 # expect.sh CODE PATTERN cmd...: passes only on that exit code and a matching output (ctest's
@@ -63,14 +63,14 @@ cfd_test(cli_dem_dt_too_large
 # two-equation analytical solution, max |dT*| below 0.01 for both phases once the inlet front (a jump the
 # grid cannot carry) has decayed (t >= 2 s).
 cfd_test(packed_bed_heating_np2
-         COMMAND sh -c "rm -rf out/packed_bed_heating && ${_mpirun} 2 --oversubscribe ${_cfddem} ${PROJECT_SOURCE_DIR}/cases/packed_bed_heating/case.yaml && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/packed_bed.py out/packed_bed_heating --from 2 --max 0.01"
+         COMMAND sh -c "rm -rf out/packed_bed_heating && ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe ${_cfddem} ${PROJECT_SOURCE_DIR}/cases/packed_bed_heating/case.yaml && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/packed_bed.py out/packed_bed_heating --from 2 --max 0.01"
          PROPERTIES PROCESSORS 2)
 
 # Minimum fluidization (cases/minimum_fluidization, about 7 min at 2 ranks): under a slow velocity ramp the
 # bed pressure drop levels off at the bed weight within 1 % (measured -0.03 %), and u_mf, where the fixed-bed
 # branch meets the plateau, is Ergun's at the bed's own porosity within 3 % (measured -0.3 %); Wen-Yu is reported.
 cfd_test(minimum_fluidization_np2
-         COMMAND sh -c "rm -rf out/minimum_fluidization && ${_mpirun} 2 --oversubscribe ${_cfddem} ${PROJECT_SOURCE_DIR}/cases/minimum_fluidization/case.yaml && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/min_fluidization.py out/minimum_fluidization ${PROJECT_SOURCE_DIR}/cases/minimum_fluidization/case.yaml --plateau-tol 0.01 --umf-tol 0.03"
+         COMMAND sh -c "rm -rf out/minimum_fluidization && ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe ${_cfddem} ${PROJECT_SOURCE_DIR}/cases/minimum_fluidization/case.yaml && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/min_fluidization.py out/minimum_fluidization ${PROJECT_SOURCE_DIR}/cases/minimum_fluidization/case.yaml --plateau-tol 0.01 --umf-tol 0.03"
          PROPERTIES PROCESSORS 2 TIMEOUT 2400)
 
 # A run that breaks down stops with the step, the place and the quantity, and leaves its earlier snapshots
@@ -78,3 +78,13 @@ cfd_test(minimum_fluidization_np2
 cfd_test(breakdown_message_and_intact_output
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_breakdown.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
                  ${_data}/breakdown.yaml out/breakdown)
+
+# Inputs that run but would do the wrong thing, and the checks that once happened only at the start of a run:
+# each stops `cfddem --check` with exit 1 and a message naming the file and the key.
+cfd_test(input_errors COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_input_errors.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
+         PROPERTIES PROCESSORS 2 TIMEOUT 600)
+
+# Fuzzed case files and particle files (fixed seed): every one ends cleanly, with a message when it is wrong.
+cfd_test(fuzz_inputs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_inputs.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
+                             ${PROJECT_SOURCE_DIR} --runs 200
+         PROPERTIES PROCESSORS 2 TIMEOUT 600)

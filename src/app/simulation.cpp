@@ -67,10 +67,10 @@ std::vector<particles::Id> insert_groups(const config::CaseConfig& cfg, const co
     sp.heat_capacity = g.heat_capacity;
     sp.temperature = g.temperature;
     sp.velocity = g.velocity;
-    const std::string key = format("particles.groups[%d]", static_cast<int>(k));
+    const std::string key = format("particles.groups[%d]", static_cast<int>(k)), where = cfg.file + ": " + key;
     if (g.insert == config::Insertion::Lattice) {
       next += dem::insert_lattice(dec, dem.particles(), sp, g.region.lo, g.region.hi,
-                                  g.spacing > 0 ? g.spacing : *std::max_element(sp.diameters.begin(), sp.diameters.end()), next);
+                                  g.spacing > 0 ? g.spacing : *std::max_element(sp.diameters.begin(), sp.diameters.end()), next, where);
     } else {
       long long n = g.count;
       if (n == 0) {
@@ -81,15 +81,19 @@ std::vector<particles::Id> insert_groups(const config::CaseConfig& cfg, const co
           mean_v += sp.fractions[c] * particles::sphere_volume(sp.diameters[c]);
           wsum += sp.fractions[c];
         }
-        n = std::llround(g.solids_fraction * vol / (mean_v / wsum));
+        const double want = g.solids_fraction * vol / (mean_v / wsum);
+        if (!(want < 2e9))
+          throw InputError(format("%s.solids_fraction: %.4g particles in the region; more than 2e9 is beyond this "
+                                  "build (check the diameter and the region)", where.c_str(), want));
+        n = std::llround(want);
       }
       next += dem::insert_random(dec, dem.particles(), sp, g.region.lo, g.region.hi, n,
-                                 static_cast<std::uint64_t>(g.seed), next, key);
+                                 static_cast<std::uint64_t>(g.seed), next, where);
     }
     if (next == first.back())
-      throw InputError(format("%s: %s.region inserts no particle (a lattice needs a region at least one diameter "
+      throw InputError(format("%s.region inserts no particle (a lattice needs a region at least one diameter "
                               "wide in every direction; random insertion a solids_fraction that gives one)",
-                              cfg.file.c_str(), key.c_str()));
+                              where.c_str()));
     first.push_back(next);
   }
   return first;

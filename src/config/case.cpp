@@ -282,6 +282,18 @@ void declare(Section& s, CaseConfig& cfg) {
     if (cfg.output.bubbles.interval > 0 && !cfg.gas.energy)
       c.fail("output", "output.bubbles needs the energy equation (gas.energy: true)");
     check_patches(c, cfg);
+    // PETSc's indices are 32-bit here: the face-velocity DMDA has 3 values per cell
+    const double cells = static_cast<double>(cfg.grid.cells[0]) * cfg.grid.cells[1] * cfg.grid.cells[2];
+    if (3 * cells > 2147483647.0)
+      c.fail("grid", format("grid.cells: %.4g cells are more than this PETSc build's 32-bit indices allow (7e8)", cells));
+    for (size_t k = 0; k < cfg.particles.groups.size(); ++k)
+      for (int d = 0; d < 3; ++d) {
+        const auto& r = cfg.particles.groups[k].region;
+        const Real lo = cfg.domain.origin[d], hi = lo + cfg.domain.size[d];
+        if (r.lo[d] < lo || r.hi[d] > hi)
+          c.fail("particles", format("particles.groups[%d].region: [%g, %g] m along %c is not inside the domain [%g, %g] m",
+                                     static_cast<int>(k), r.lo[d], r.hi[d], "xyz"[d], lo, hi));
+      }
   });
 }
 

@@ -11,6 +11,16 @@ namespace cfddem::dem {
 
 namespace {
 
+// Rows of a lattice along an edge of length len. A region exactly one diameter (or k spacings plus one)
+// wide holds its row whatever the rounding of hi - lo: 1e-9 of a spacing of slack.
+double lattice_rows(Real len, Real spacing, Real dmax) { return std::max(0.0, std::floor((len - dmax) / spacing + 1e-9) + 1); }
+
+double lattice_count(const Vec3& lo, const Vec3& hi, Real spacing, Real dmax) {
+  double n = 1;
+  for (int d = 0; d < 3; ++d) n *= lattice_rows(hi[d] - lo[d], spacing, dmax);
+  return n;
+}
+
 bool box_meets(const Vec3& alo, const Vec3& ahi, const Vec3& blo, const Vec3& bhi) {
   for (int d = 0; d < 3; ++d)
     if (ahi[d] < blo[d] || alo[d] > bhi[d]) return false;
@@ -20,13 +30,13 @@ bool box_meets(const Vec3& alo, const Vec3& ahi, const Vec3& blo, const Vec3& bh
 }  // namespace
 
 long long insert_lattice(const comm::Decomposition& dec, particles::ParticleStore& p, const Species& sp,
-                         const Vec3& lo, const Vec3& hi, Real spacing, particles::Id first_id) {
+                         const Vec3& lo, const Vec3& hi, Real spacing, particles::Id first_id, const std::string& key) {
   const Real dmax = *std::max_element(sp.diameters.begin(), sp.diameters.end());
   long long n[3];
-  // A region exactly one diameter (or k spacings plus one) wide holds its row whatever the rounding of
-  // hi - lo: 1e-9 of a spacing of slack.
-  for (int d = 0; d < 3; ++d)
-    n[d] = std::max(0LL, static_cast<long long>(std::floor((hi[d] - lo[d] - dmax) / spacing + 1e-9)) + 1);
+  if (!(lattice_count(lo, hi, spacing, dmax) < 2e9))
+    throw InputError(format("%s: a lattice of %.4g particles is beyond this build (check the spacing, the diameter "
+                            "and the region)", key.c_str(), lattice_count(lo, hi, spacing, dmax)));
+  for (int d = 0; d < 3; ++d) n[d] = static_cast<long long>(lattice_rows(hi[d] - lo[d], spacing, dmax));
   for (long long k = 0; k < n[2]; ++k)
     for (long long j = 0; j < n[1]; ++j)
       for (long long i = 0; i < n[0]; ++i) {
@@ -46,9 +56,17 @@ long long insert_random(const comm::Decomposition& dec, particles::ParticleStore
   const Real dmax = *std::max_element(sp.diameters.begin(), sp.diameters.end());
   long long nb[3];
   Real bl[3];
+  double blocks = 1;
   for (int d = 0; d < 3; ++d) {
     const Real len = hi[d] - lo[d];
     if (len < dmax) throw InputError(format("%s: the region is thinner than the largest diameter", key.c_str()));
+    blocks *= std::max(1.0, std::floor(len / (10 * dmax)));
+  }
+  if (!(blocks < 1e8))
+    throw InputError(format("%s: the region holds %.3g blocks of ten diameters; random insertion handles up to 1e8 "
+                            "(check the region and the diameter)", key.c_str(), blocks));
+  for (int d = 0; d < 3; ++d) {
+    const Real len = hi[d] - lo[d];
     nb[d] = std::max(1LL, static_cast<long long>(len / (10 * dmax)));
     bl[d] = len / nb[d];
   }

@@ -382,10 +382,11 @@ TEST(DemSlow, SettledBedComesToRestWithSmallOverlaps) {
                 max_overlap, st.contacts);
   EXPECT_EQ(st.count, N);
   EXPECT_EQ(st.removed, 0);
-  // at rest: measured 3.5e-7 of the peak of the fall (the exact residue is chaotic: it moved between 1e-9 and
-  // 4e-9 J, 1e-7 to 4e-7 of the peak, with the order of summation)
-  EXPECT_LT(ke, 2e-6 * ke_max);
-  EXPECT_LT(ke, 2e-6 * pe_scale);
+  // at rest, five orders of magnitude below the peak of the fall. The residue is chaotic: it moved between
+  // 1e-9 and 4e-9 J with the order of summation, and was 1.3e-8 J (6e-6 of m g d N) on another CPU (the
+  // force loop's FMA clone), so the second bound has a margin of under 2
+  EXPECT_LT(ke, 1e-5 * ke_max);
+  EXPECT_LT(ke, 1e-5 * pe_scale);
   EXPECT_LT(max_overlap, 0.01);
   EXPECT_GT(st.contacts, 2 * N);  // a packed bed, not a gas
 }

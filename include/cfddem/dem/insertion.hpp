@@ -2,6 +2,7 @@
 // result (positions, diameters and ids) does not depend on the number of ranks.
 #pragma once
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "cfddem/comm/decomposition.hpp"
@@ -20,8 +21,10 @@ struct Species {          // what the inserted particles are made of
 
 // A simple cubic lattice with the given spacing filling the box [lo, hi] (centres at lo + (i + 1/2) s
 // while the sphere fits). Ids are first_id + lattice index. Returns the number of lattice sites (global).
+// Throws InputError naming key for a lattice of more than 2e9 sites.
 long long insert_lattice(const comm::Decomposition& dec, particles::ParticleStore& p, const Species& sp,
-                         const Vec3& lo, const Vec3& hi, Real spacing, particles::Id first_id);
+                         const Vec3& lo, const Vec3& hi, Real spacing, particles::Id first_id,
+                         const std::string& key = "lattice");
 
 // Random sequential insertion of count non-overlapping spheres in [lo, hi], deterministic in seed. The box
 // is cut into blocks of about ten diameters, each filled independently (its share of count, by volume,
