@@ -145,13 +145,59 @@ TEST(Stability, SmallParticlesWithStiffExchangeAtTheFlowStep) {
   EXPECT_GT(s.Tp.hi, 300.5);  // the bed is being heated (from the bottom, 1 K in 0.03 s)
 }
 
-// A dense bed with contacts 100 times stiffer than the bubble cases' (k_n = 1e6 N/m, collision time 1.3e-5 s
-// for 3 mm): it settles without gaining energy; the particles stay slower than free fall from the bed's top.
+// A packed bed with contacts 100 times stiffer than the bubble cases' (k_n = 1e6 N/m, collision time 1.3e-5 s
+// for 3 mm glass, e_n 0.97): 856 spheres inserted at random (solids fraction 0.3, the densest random
+// insertion makes) fall under gravity against 1 m/s of gas (0.7 u_mf) and pack. The run goes on until the
+// kinetic energy is 1e-4 of its peak (reached at 0.20, 0.23 and 0.275 s at 1, 2 and 4 ranks: the packing is
+// chaotic); on the way every overlap stays below 1 % of d (measured 4.7e-4 d at most), nothing is lost, no
+// temperature leaves 300 K, and the packed bed's interior holds a solids fraction of at least 0.55 (measured
+// 0.570-0.589: random close packing, less the side walls 4 d apart).
 TEST(Stability, DenseBedWithStiffContacts) {
-  auto cfg = test::make_case(jet_bed(0.003, 1.0, 300, 300, 1e-6, 1e6, "{end: 0.03, cfl: 0.5, dt_max: 1.0e-4}"));
+  std::string yaml = jet_bed(0.003, 1.0, 300, 300, 1e-6, 1e6, "{end: 1.0, cfl: 0.5, dt_max: 1.0e-4}");
+  for (auto [a, b] : {std::pair<std::string, std::string>{"solids_fraction: 0.25", "solids_fraction: 0.3"},
+                      {"max: [0.084, 0.012, 0.06]", "max: [0.084, 0.012, 0.04]"}}) {
+    ASSERT_NE(yaml.find(a), std::string::npos) << a;
+    yaml.replace(yaml.find(a), a.size(), b);
+  }
+  auto cfg = test::make_case(yaml);
   app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
-  const State s = run_checked(sim, 0.03, 0.005);
-  report("dense bed, k_n 1e6 N/m", s);
-  expect_within_inputs(s, 300, 300);
-  EXPECT_LT(s.v.hi, std::sqrt(2 * 9.81 * 0.06) + 1.0);  // free fall from the top of the region, plus the gas
+  const long long n0 = sim.dem()->stats().count;
+  double ke_peak = 0, ke = 0, overlap = 0, t = 0;
+  State w;
+  while (t < 0.6) {
+    t += 0.005;
+    const State s = run_checked(sim, t, 0.005);
+    for (auto [a, b] : {std::pair{&w.Tg, &s.Tg}, {&w.rho, &s.rho}, {&w.Tp, &s.Tp}, {&w.v, &s.v}}) {
+      a->lo = std::min(a->lo, b->lo);
+      a->hi = std::max(a->hi, b->hi);
+      a->finite = a->finite && b->finite;
+    }
+    const auto st = sim.dem()->stats();
+    ke = st.kinetic;
+    ke_peak = std::max(ke_peak, ke);
+    overlap = std::max(overlap, st.max_overlap);
+    if (ke < 1e-4 * ke_peak) break;
+  }
+  // the packed bed's interior: particle centres from 2 d above the floor to 3 d below the top
+  const auto& p = sim.dem()->particles();
+  double top = 0, vol = 0;
+  for (size_t i = 0; i < p.n_owned(); ++i) top = std::max(top, p.x[i][2] + 0.5 * p.d[i]);
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &top, 1, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD));
+  const double lo = 2 * 0.003, hi = top - 3 * 0.003;
+  for (size_t i = 0; i < p.n_owned(); ++i)
+    if (p.x[i][2] >= lo && p.x[i][2] < hi) vol += particles::sphere_volume(p.d[i]);
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &vol, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD));
+  const double solids = vol / (0.084 * 0.012 * (hi - lo));
+  const long long n1 = sim.dem()->stats().count;  // collective: not inside the rank-0 print
+  report("dense bed, k_n 1e6 N/m", w);
+  if (test::rank_of(PETSC_COMM_WORLD) == 0)
+    std::printf("  dense bed: KE %.2e J at t = %.3f s (peak %.2e J), largest overlap %.2e d, %lld particles, "
+                "bed top %.4f m, interior solids fraction %.4f\n", ke, t, ke_peak, overlap, n1,
+                top, solids);
+  expect_within_inputs(w, 300, 300);
+  EXPECT_LT(ke, 1e-4 * ke_peak) << "the bed did not come to rest by t = " << t;
+  EXPECT_LT(overlap, 0.01);
+  EXPECT_EQ(n1, n0);
+  EXPECT_GE(solids, 0.55);
+  EXPECT_LT(w.v.hi, std::sqrt(2 * 9.81 * 0.04) + 1.0);  // free fall from the top of the region, plus the gas
 }
