@@ -1,6 +1,6 @@
 find_package(GTest REQUIRED)
 
-add_executable(cfddem_tests mpi_main.cpp unit/test_schema.cpp unit/test_models.cpp unit/test_closures.cpp mpi/test_verification.cpp mpi/test_pressure.cpp mpi/test_dem.cpp mpi/test_coupling.cpp mpi/test_bubbles.cpp mpi/test_stability.cpp)
+add_executable(cfddem_tests mpi_main.cpp unit/test_schema.cpp unit/test_models.cpp unit/test_closures.cpp mpi/test_verification.cpp mpi/test_pressure.cpp mpi/test_dem.cpp mpi/test_coupling.cpp mpi/test_bubbles.cpp mpi/test_stability.cpp mpi/test_balance.cpp)
 target_link_libraries(cfddem_tests PRIVATE cfddem_app GTest::gtest)
 
 set(_mpi_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")

@@ -383,6 +383,7 @@ void DemSolver::compute_forces(Real dt) {
     for (int c = 0; c < 3; ++c) {
       p_.f[a][c] += F[c];
       p_.tq[a][c] += ra * t[c];
+      wall_impulse_[c] += dt * F[c];
     }
   }
 }
@@ -459,6 +460,7 @@ DemStats DemSolver::stats() const {
   s.removed = removed_;
   s.rebuilds = rebuilds_;
   s.migrated = migrated_;
+  CFD_MPI(MPI_Allreduce(wall_impulse_.data(), s.wall_impulse.data(), 3, MPI_DOUBLE, MPI_SUM, dec_.comm()));
   return s;
 }
 

@@ -45,6 +45,7 @@ struct DemStats {  // global (reduced over ranks)
   long long rebuilds = 0;    // neighbour-list rebuilds so far
   long long contacts = 0;    // particle-particle contacts now (each counted once)
   long long migrated = 0;    // particles sent to another rank so far
+  Vec3 wall_impulse{0, 0, 0};  // impulse of the walls on the particles so far (contacts) [N s]
 };
 
 class DemSolver {
@@ -129,6 +130,7 @@ class DemSolver {
   std::vector<Vec3> ws_;
   std::array<Real, 6> wall_pos_{};
   long long rebuilds_ = 0, removed_ = 0, migrated_ = 0;
+  Vec3 wall_impulse_{0, 0, 0};  // this rank's part of DemStats::wall_impulse
   double rebuild_seconds_ = 0, halo_seconds_ = 0;
 };
 
