@@ -55,17 +55,21 @@ State state_of(app::Simulation& sim) {
   return s;
 }
 
+// w takes in the ranges of s.
+void widen(State& w, const State& s) {
+  for (auto [a, b] : {std::pair{&w.Tg, &s.Tg}, {&w.rho, &s.rho}, {&w.Tp, &s.Tp}, {&w.v, &s.v}}) {
+    a->lo = std::min(a->lo, b->lo);
+    a->hi = std::max(a->hi, b->hi);
+    a->finite = a->finite && b->finite;
+  }
+}
+
 // Runs the case in chunks of `every` seconds, checking the state after each; returns the widest ranges.
 State run_checked(app::Simulation& sim, double t_end, double every) {
   State w;
   for (double t = every; t <= t_end + 1e-12; t += every) {
     sim.run(t);
-    const State s = state_of(sim);
-    for (auto [a, b] : {std::pair{&w.Tg, &s.Tg}, {&w.rho, &s.rho}, {&w.Tp, &s.Tp}, {&w.v, &s.v}}) {
-      a->lo = std::min(a->lo, b->lo);
-      a->hi = std::max(a->hi, b->hi);
-      a->finite = a->finite && b->finite;
-    }
+    widen(w, state_of(sim));
   }
   return w;
 }
@@ -166,12 +170,7 @@ TEST(Stability, DenseBedWithStiffContacts) {
   State w;
   while (t < 0.6) {
     t += 0.005;
-    const State s = run_checked(sim, t, 0.005);
-    for (auto [a, b] : {std::pair{&w.Tg, &s.Tg}, {&w.rho, &s.rho}, {&w.Tp, &s.Tp}, {&w.v, &s.v}}) {
-      a->lo = std::min(a->lo, b->lo);
-      a->hi = std::max(a->hi, b->hi);
-      a->finite = a->finite && b->finite;
-    }
+    widen(w, run_checked(sim, t, 0.005));
     const auto st = sim.dem()->stats();
     ke = st.kinetic;
     ke_peak = std::max(ke_peak, ke);
