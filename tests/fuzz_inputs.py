@@ -60,12 +60,22 @@ particles:
 ENV = dict(os.environ, OMPI_MCA_ess_singleton_isolated="1")
 
 
+retries = 0
+
+
 def run(argv, timeout=20):
-    try:
-        r = subprocess.run(argv, capture_output=True, text=True, timeout=timeout, env=ENV)
-        return r.returncode, r.stdout + r.stderr
-    except subprocess.TimeoutExpired:
-        return "timeout", ""
+    """Runs argv; an Open MPI start-up that failed before cfddem's own code ran (seen once in ~1000 runs
+    with four singletons starting at once) is tried again, up to twice, and counted."""
+    global retries
+    for attempt in range(3):
+        try:
+            r = subprocess.run(argv, capture_output=True, text=True, timeout=timeout, env=ENV)
+        except subprocess.TimeoutExpired:
+            return "timeout", ""
+        text = r.stdout + r.stderr
+        if r.returncode == 0 or "An error occurred in MPI_Init" not in text or attempt == 2:
+            return r.returncode, text
+        retries += 1
 
 
 def cfddem(case, ranks):
@@ -255,7 +265,7 @@ with concurrent.futures.ThreadPoolExecutor(max_workers=4) as pool:
             if code == 1 and case not in text and not re.search(r"fuzz_\d+\.h5", text):
                 failures.append(f"run {k} ({kind}): the message does not name {case} or the file:\n    | " + text.strip()[-400:])
 print(f"{len(jobs)} mutated inputs in {time.time() - t0:.1f} s: {outcomes[1]} stopped with a message, "
-      f"{outcomes[0]} still valid, {len(failures)} failures")
+      f"{outcomes[0]} still valid, {len(failures)} failures; {retries} Open MPI start-ups tried again")
 for f in failures:
     print("FAIL " + f)
 sys.exit(1 if failures else 0)
