@@ -423,7 +423,8 @@ void DemSolver::step(Real dt) {
 DemStats DemSolver::stats() const {
   DemStats s;
   const size_t n = p_.n_owned();
-  double loc[6] = {0, 0, 0, 0, 0, 0};  // kinetic, momentum xyz, mass, max overlap
+  // kinetic, momentum xyz, mass, wall impulse xyz
+  double loc[8] = {0, 0, 0, 0, 0, wall_impulse_[0], wall_impulse_[1], wall_impulse_[2]};
   long long cnt[2] = {static_cast<long long>(n), 0};
   for (size_t i = 0; i < n; ++i) {
     const Real I = p_.m[i] * p_.d[i] * p_.d[i] / 10;
@@ -448,7 +449,7 @@ DemStats DemSolver::stats() const {
     const Real gap = wall_gap(a, f);
     ov = std::max(ov, (0.5 * p_.d[a] - gap) / p_.d[a]);
   }
-  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, loc, 5, MPI_DOUBLE, MPI_SUM, dec_.comm()));
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, loc, 8, MPI_DOUBLE, MPI_SUM, dec_.comm()));
   CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &ov, 1, MPI_DOUBLE, MPI_MAX, dec_.comm()));
   CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, cnt, 2, MPI_LONG_LONG, MPI_SUM, dec_.comm()));
   s.count = cnt[0];
@@ -456,11 +457,11 @@ DemStats DemSolver::stats() const {
   s.kinetic = loc[0];
   s.momentum = {loc[1], loc[2], loc[3]};
   s.mass = loc[4];
+  s.wall_impulse = {loc[5], loc[6], loc[7]};
   s.max_overlap = ov;
   s.removed = removed_;
   s.rebuilds = rebuilds_;
   s.migrated = migrated_;
-  CFD_MPI(MPI_Allreduce(wall_impulse_.data(), s.wall_impulse.data(), 3, MPI_DOUBLE, MPI_SUM, dec_.comm()));
   return s;
 }
 

@@ -33,9 +33,10 @@ long long insert_lattice(const comm::Decomposition& dec, particles::ParticleStor
                          const Vec3& lo, const Vec3& hi, Real spacing, particles::Id first_id, const std::string& key) {
   const Real dmax = *std::max_element(sp.diameters.begin(), sp.diameters.end());
   long long n[3];
-  if (!(lattice_count(lo, hi, spacing, dmax) < 2e9))
+  const double sites = lattice_count(lo, hi, spacing, dmax);
+  if (!(sites < 2e9))
     throw InputError(format("%s: a lattice of %.4g particles is beyond this build (check the spacing, the diameter "
-                            "and the region)", key.c_str(), lattice_count(lo, hi, spacing, dmax)));
+                            "and the region)", key.c_str(), sites));
   for (int d = 0; d < 3; ++d) n[d] = static_cast<long long>(lattice_rows(hi[d] - lo[d], spacing, dmax));
   for (long long k = 0; k < n[2]; ++k)
     for (long long j = 0; j < n[1]; ++j)
@@ -56,19 +57,19 @@ long long insert_random(const comm::Decomposition& dec, particles::ParticleStore
   const Real dmax = *std::max_element(sp.diameters.begin(), sp.diameters.end());
   long long nb[3];
   Real bl[3];
-  double blocks = 1;
+  double blocks_d[3], blocks = 1;  // as doubles first: a huge region must not overflow the count
   for (int d = 0; d < 3; ++d) {
     const Real len = hi[d] - lo[d];
     if (len < dmax) throw InputError(format("%s: the region is thinner than the largest diameter", key.c_str()));
-    blocks *= std::max(1.0, std::floor(len / (10 * dmax)));
+    blocks_d[d] = std::max(1.0, std::floor(len / (10 * dmax)));
+    blocks *= blocks_d[d];
   }
   if (!(blocks < 1e8))
     throw InputError(format("%s: the region holds %.3g blocks of ten diameters; random insertion handles up to 1e8 "
                             "(check the region and the diameter)", key.c_str(), blocks));
   for (int d = 0; d < 3; ++d) {
-    const Real len = hi[d] - lo[d];
-    nb[d] = std::max(1LL, static_cast<long long>(len / (10 * dmax)));
-    bl[d] = len / nb[d];
+    nb[d] = static_cast<long long>(blocks_d[d]);
+    bl[d] = (hi[d] - lo[d]) / nb[d];
   }
   const long long nblocks = nb[0] * nb[1] * nb[2];
   // Count of each block: by its share of the available volume (all blocks equal), remainder to the first.

@@ -24,6 +24,9 @@ void put(PetscViewer v, MPI_Comm comm, const char* name, int bs, PetscInt n, con
   CFD_PETSC(VecDestroy(&x));
 }
 
+// A count or an id stored as a double: a whole number in [0, 9e15) (exact in a double below 2^53).
+bool whole(double v) { return std::isfinite(v) && v >= 0 && v < 9e15 && v == std::floor(v); }
+
 // HDF5 errors are ours to report: no library stack dump on stderr while a particle file is checked.
 class QuietHdf5 {
  public:
@@ -66,7 +69,6 @@ class ParticleFileReader {
       if (a >= 0) H5Aclose(a);
       if (r < 0) return where(std::string("attribute /particles/") + name + " cannot be read");
     }
-    auto whole = [](double v) { return std::isfinite(v) && v >= 0 && v < 9e15 && v == std::floor(v); };
     if (!whole(count) || count < 1)
       return where(format("attribute /particles/count is %g; it must be a whole number of particles, at least 1", count));
     if (!whole(contacts_total) || (has_contacts != 0 && has_contacts != 1))
@@ -246,8 +248,7 @@ long long read_particles(MPI_Comm comm, const std::string& path, const std::stri
     for (size_t i = 0; i < n; ++i) put(first + i, &mine[static_cast<size_t>(bs) * i]);
   };
   load("id", 1, [&](const std::vector<double>& a) {
-    std::string e = first_bad(r, "id", a, 1, [](double v) { return std::isfinite(v) && v >= 0 && v < 9e15 && v == std::floor(v); },
-                              "ids are whole numbers >= 0");
+    std::string e = first_bad(r, "id", a, 1, whole, "ids are whole numbers >= 0");
     if (!e.empty()) return e;
     std::vector<double> sorted(a);
     std::sort(sorted.begin(), sorted.end());
@@ -297,8 +298,8 @@ long long read_particles(MPI_Comm comm, const std::string& path, const std::stri
     if (rank == 0) {
       e = r.read("contact_count", 1, total, count_all);
       if (e.empty())
-        e = first_bad(r, "contact_count", count_all, 1, [](double v) { return std::isfinite(v) && v >= 0 && v < 1e6 && v == std::floor(v); },
-                      "contact counts are whole numbers >= 0");
+        e = first_bad(r, "contact_count", count_all, 1, [](double v) { return whole(v) && v < 1e6; },
+                      "contact counts are whole numbers >= 0, below 1e6");
       long long k = 0, sum = 0;
       for (int q = 0; q < size && e.empty(); ++q)
         for (long long i = 0; i < rows[q]; ++i, ++k) {
