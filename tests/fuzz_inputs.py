@@ -144,7 +144,7 @@ defects = [
     ("missing", lambda g: g.__delitem__("velocity"), r"dataset /particles/velocity is missing"),
     ("shape", lambda g: resize(g, "omega", 150), r"dataset /particles/omega has shape \(150, 3\), expected \(200, 3\)"),
     ("nan", lambda g: set_row(g["position"], 7, np.nan, 2), r"dataset /particles/position, row 7: z = nan m is not finite"),
-    ("diameter", lambda g: set_row(g["diameter"], 3, 0.0), r"dataset /particles/diameter, row 3: 0; diameters must be > 0"),
+    ("diameter", lambda g: set_row(g["diameter"], 3, 0.0), r"dataset /particles/diameter, row 3: 0; diameter must be > 0"),
     ("duplicate", lambda g: set_row(g["id"], 4, g["id"][5]), r"dataset /particles/id: id \d+ occurs more than once"),
     ("mass", lambda g: set_row(g["mass"], 9, g["mass"][9] * 1e6), r"dataset /particles/mass, row 9: .* is a density of"),
     ("thermal", lambda g: g.__delitem__("temperature"), r"dataset /particles/temperature is missing \(the case solves the gas energy"),

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <numeric>
+#include <type_traits>
 
 #include "cfddem/core/error.hpp"
 #include "cfddem/core/log.hpp"
@@ -15,44 +16,55 @@ using particles::ParticleStore;
 
 namespace {
 
-// Fixed part of a particle record in doubles: id, x, v, w, d, m, (T, cp), (fe, fn), memo count.
-size_t record_doubles(const ParticleStore& p) { return 1 + 9 + 2 + (p.thermal() ? 2 : 0) + (p.coupled() ? 6 : 0) + 1; }
-
-void pack(const ParticleStore& p, size_t i, std::vector<double>& b) {
-  b.push_back(std::bit_cast<double>(p.id[i]));
-  for (int c = 0; c < 3; ++c) b.push_back(p.x[i][c]);
-  for (int c = 0; c < 3; ++c) b.push_back(p.v[i][c]);
-  for (int c = 0; c < 3; ++c) b.push_back(p.w[i][c]);
-  b.push_back(p.d[i]);
-  b.push_back(p.m[i]);
-  if (p.thermal()) {
-    b.push_back(p.T[i]);
-    b.push_back(p.cp[i]);
-  }
-  if (p.coupled()) {
-    for (int c = 0; c < 3; ++c) b.push_back(p.fe[i][c]);
-    for (int c = 0; c < 3; ++c) b.push_back(p.fn[i][c]);
-  }
+// A particle's record in a message: the attributes with the given flag (ParticleStore::visit), as doubles
+// (ids by their bits).
+template <class T> void pack_value(const T& a, double* out) {
+  if constexpr (std::is_same_v<T, particles::Id>) out[0] = std::bit_cast<double>(a);
+  else particles::put_doubles(a, out);
+}
+template <class T> void unpack_value(T& a, const double* in) {
+  if constexpr (std::is_same_v<T, particles::Id>) a = std::bit_cast<particles::Id>(in[0]);
+  else particles::get_doubles(a, in);
 }
 
-size_t unpack(ParticleStore& p, size_t i, const double* b) {
+size_t record_doubles(const ParticleStore& p, unsigned flag) {
+  size_t n = 0;
+  p.visit([&](const particles::AttributeInfo& info, const auto& a) {
+    if (info.has(flag)) n += particles::width_of<typename std::decay_t<decltype(a)>::value_type>();
+  });
+  return n;
+}
+
+// Writes particle i's record at out; returns its length.
+size_t pack(const ParticleStore& p, size_t i, unsigned flag, double* out) {
   size_t k = 0;
-  p.id[i] = std::bit_cast<particles::Id>(b[k++]);
-  for (int c = 0; c < 3; ++c) p.x[i][c] = b[k++];
-  for (int c = 0; c < 3; ++c) p.v[i][c] = b[k++];
-  for (int c = 0; c < 3; ++c) p.w[i][c] = b[k++];
-  p.d[i] = b[k++];
-  p.m[i] = b[k++];
-  if (p.thermal()) {
-    p.T[i] = b[k++];
-    p.cp[i] = b[k++];
-  }
-  if (p.coupled()) {
-    for (int c = 0; c < 3; ++c) p.fe[i][c] = b[k++];
-    for (int c = 0; c < 3; ++c) p.fn[i][c] = b[k++];
-  }
-  p.f[i] = {0, 0, 0};
-  p.tq[i] = {0, 0, 0};
+  p.visit([&](const particles::AttributeInfo& info, const auto& a) {
+    if (!info.has(flag)) return;
+    pack_value(a[i], out + k);
+    k += particles::width_of<typename std::decay_t<decltype(a)>::value_type>();
+  });
+  return k;
+}
+
+// Appends particle i's record to b.
+void pack(const ParticleStore& p, size_t i, unsigned flag, size_t rec, std::vector<double>& b) {
+  b.resize(b.size() + rec);
+  pack(p, i, flag, b.data() + b.size() - rec);
+}
+
+// Reads particle i's record from b; returns its length. With zero_others the attributes without the flag
+// are zeroed (the force accumulators of an arrival, say); otherwise they are left alone.
+size_t unpack(ParticleStore& p, size_t i, unsigned flag, const double* b, bool zero_others = true) {
+  size_t k = 0;
+  p.visit([&](const particles::AttributeInfo& info, auto& a) {
+    using T = typename std::decay_t<decltype(a)>::value_type;
+    if (!info.has(flag)) {
+      if (zero_others) a[i] = T{};
+      return;
+    }
+    unpack_value(a[i], b + k);
+    k += particles::width_of<T>();
+  });
   return k;
 }
 
@@ -91,6 +103,7 @@ size_t migrate(const Decomposition& dec, ParticleStore& p, ContactMemos& memos) 
   const size_t n = p.n_owned();
   std::vector<std::vector<double>> out(dec.size());
   std::vector<char> stay(n, 1);
+  const size_t rec = record_doubles(p, particles::kMigrated);  // then the memo count and the memos
   size_t sent = 0;
   for (size_t i = 0; i < n; ++i) {
     const int r = dec.owner_of(p.x[i]);
@@ -99,7 +112,7 @@ size_t migrate(const Decomposition& dec, ParticleStore& p, ContactMemos& memos) 
     stay[i] = 0;
     ++sent;
     auto& b = out[r];
-    pack(p, i, b);
+    pack(p, i, particles::kMigrated, rec, b);
     b.push_back(static_cast<double>(memos.start[i + 1] - memos.start[i]));
     for (auto k = memos.start[i]; k < memos.start[i + 1]; ++k) {
       b.push_back(std::bit_cast<double>(memos.e[k].partner));
@@ -111,18 +124,17 @@ size_t migrate(const Decomposition& dec, ParticleStore& p, ContactMemos& memos) 
   // Keep the stayers in order, then append the arrivals.
   particles::compact_owned(p, memos, stay);
   const size_t dst = p.n_owned();
-  const size_t rec = record_doubles(p);
   size_t pos = 0, count = 0;
   while (pos < in.size()) {  // count arrivals first
-    const size_t nm = static_cast<size_t>(in[pos + rec - 1]);
-    pos += rec + 4 * nm;
+    const size_t nm = static_cast<size_t>(in[pos + rec]);
+    pos += rec + 1 + 4 * nm;
     ++count;
   }
   p.reserve(dst + count);  // exact: resize alone would double the capacity
   p.resize(dst + count);
   pos = 0;
   for (size_t a = 0; a < count; ++a) {
-    pos += unpack(p, dst + a, &in[pos]);
+    pos += unpack(p, dst + a, particles::kMigrated, &in[pos]);
     const size_t nm = static_cast<size_t>(in[pos++]);
     for (size_t k = 0; k < nm; ++k, pos += 4)
       memos.e.push_back(ContactMemo{std::bit_cast<particles::Id>(in[pos]), {in[pos + 1], in[pos + 2], in[pos + 3]}});
@@ -149,6 +161,7 @@ void HaloPlan::build(const Decomposition& dec, ParticleStore& p, Real width) {
   }
   std::stable_sort(entries.begin(), entries.end(), [](auto& a, auto& b) { return a.first < b.first; });
   std::vector<std::vector<double>> out(dec.size());
+  const size_t rec = record_doubles(p, particles::kGhosted);
   send_rank_.clear();
   send_start_.assign(1, 0);
   send_idx_.clear();
@@ -159,11 +172,10 @@ void HaloPlan::build(const Decomposition& dec, ParticleStore& p, Real width) {
       send_rank_.push_back(r);
     }
     send_idx_.push_back(entries[k].second);
-    pack(p, entries[k].second, out[r]);
+    pack(p, entries[k].second, particles::kGhosted, rec, out[r]);
   }
   if (!send_rank_.empty()) send_start_.push_back(static_cast<int>(send_idx_.size()));
   // Who sends to us, and how many: from the counts of the exchange itself.
-  const size_t rec = record_doubles(p) - 1;  // no memo count for ghosts
   std::vector<int> rcount;
   const std::vector<double> in = exchange_doubles(comm_, out, &rcount);
   for (int& c : rcount) c /= static_cast<int>(rec);  // doubles -> ghosts
@@ -177,38 +189,26 @@ void HaloPlan::build(const Decomposition& dec, ParticleStore& p, Real width) {
   const size_t ng = in.size() / rec;
   p.reserve(n + ng);
   p.resize(n + ng);
-  for (size_t g = 0; g < ng; ++g) unpack(p, n + g, &in[g * rec]);
+  for (size_t g = 0; g < ng; ++g) unpack(p, n + g, particles::kGhosted, &in[g * rec]);
 }
 
 void HaloPlan::gather(ParticleStore& p) {
   if (send_rank_.empty() && recv_rank_.empty()) return;
-  const int per = 9 + (p.thermal() ? 1 : 0);
+  const size_t per = record_doubles(p, particles::kRefreshed);
   sbuf_.resize(send_idx_.size() * per);
+  for (size_t k = 0; k < send_idx_.size(); ++k) pack(p, send_idx_[k], particles::kRefreshed, &sbuf_[k * per]);
   rbuf_.resize(static_cast<size_t>(recv_start_.back()) * per);
-  size_t k = 0;
-  for (std::uint32_t i : send_idx_) {
-    for (int c = 0; c < 3; ++c) sbuf_[k++] = p.x[i][c];
-    for (int c = 0; c < 3; ++c) sbuf_[k++] = p.v[i][c];
-    for (int c = 0; c < 3; ++c) sbuf_[k++] = p.w[i][c];
-    if (p.thermal()) sbuf_[k++] = p.T[i];
-  }
   req_.assign(send_rank_.size() + recv_rank_.size(), MPI_REQUEST_NULL);
   size_t q = 0;
   for (size_t r = 0; r < recv_rank_.size(); ++r)
-    CFD_MPI(MPI_Irecv(rbuf_.data() + static_cast<size_t>(recv_start_[r]) * per, (recv_start_[r + 1] - recv_start_[r]) * per,
+    CFD_MPI(MPI_Irecv(rbuf_.data() + static_cast<size_t>(recv_start_[r]) * per, (recv_start_[r + 1] - recv_start_[r]) * static_cast<int>(per),
                       MPI_DOUBLE, recv_rank_[r], 71, comm_, &req_[q++]));
   for (size_t r = 0; r < send_rank_.size(); ++r)
-    CFD_MPI(MPI_Isend(sbuf_.data() + static_cast<size_t>(send_start_[r]) * per, (send_start_[r + 1] - send_start_[r]) * per,
+    CFD_MPI(MPI_Isend(sbuf_.data() + static_cast<size_t>(send_start_[r]) * per, (send_start_[r + 1] - send_start_[r]) * static_cast<int>(per),
                       MPI_DOUBLE, send_rank_[r], 71, comm_, &req_[q++]));
   CFD_MPI(MPI_Waitall(static_cast<int>(req_.size()), req_.data(), MPI_STATUSES_IGNORE));
   const size_t n = p.n_owned(), ng = recv_start_.back();
-  k = 0;
-  for (size_t g = n; g < n + ng; ++g) {
-    for (int c = 0; c < 3; ++c) p.x[g][c] = rbuf_[k++];
-    for (int c = 0; c < 3; ++c) p.v[g][c] = rbuf_[k++];
-    for (int c = 0; c < 3; ++c) p.w[g][c] = rbuf_[k++];
-    if (p.thermal()) p.T[g] = rbuf_[k++];
-  }
+  for (size_t g = 0; g < ng; ++g) unpack(p, n + g, particles::kRefreshed, &rbuf_[g * per], false);
 }
 
 }  // namespace cfddem::comm

@@ -79,14 +79,19 @@ class ParticleFileReader {
     return "";
   }
 
+  bool has(const char* name) const { return H5Lexists(f_, (std::string("/particles/") + name).c_str(), H5P_DEFAULT) > 0; }
+
   // Reads dataset /particles/<name> of rows x bs values into out; returns the problem, or "".
   std::string read(const char* name, int bs, long long rows, std::vector<double>& out) const {
     const std::string ds_name = std::string("/particles/") + name;
     const std::string ds = "dataset " + ds_name;
     if (H5Lexists(f_, ds_name.c_str(), H5P_DEFAULT) <= 0) {
       const bool thermal = ds_name == "/particles/temperature" || ds_name == "/particles/heat_capacity";
+      const bool coupling = ds_name == "/particles/gas_force" || ds_name == "/particles/other_impulse";
       return where(ds + " is missing" + (thermal ? " (the case solves the gas energy equation, gas.energy: true, so "
-                                                   "its particles need temperatures and heat capacities)" : ""));
+                                                   "its particles need temperatures and heat capacities)"
+                                         : coupling ? " (a restart needs a checkpoint of a run whose particles are "
+                                                      "coupled to the gas)" : ""));
     }
     const hid_t d = H5Dopen2(f_, ds_name.c_str(), H5P_DEFAULT);
     if (d < 0) return where(ds + " cannot be opened (corrupt)");
@@ -153,29 +158,30 @@ std::vector<double> scatter_rows(MPI_Comm comm, const std::vector<double>& all, 
 
 }  // namespace
 
-long long write_particles(PetscViewer v, MPI_Comm comm, const dem::DemSolver& dem, bool with_contacts) {
+long long write_particles(PetscViewer v, MPI_Comm comm, const dem::DemSolver& dem, bool checkpoint) {
   const auto& p = dem.particles();
   const PetscInt n = static_cast<PetscInt>(p.n_owned());
   long long total = n;
   CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &total, 1, MPI_LONG_LONG, MPI_SUM, comm));
   if (total == 0) return 0;
   CFD_PETSC(PetscViewerHDF5PushGroup(v, "/particles"));
-  auto vec3 = [](const std::vector<Vec3>& a) { return a.empty() ? nullptr : a[0].data(); };
-  std::vector<Real> ids(p.id.begin(), p.id.begin() + n);
-  put(v, comm, "id", 1, n, ids.data());
-  put(v, comm, "position", 3, n, vec3(p.x));
-  put(v, comm, "velocity", 3, n, vec3(p.v));
-  put(v, comm, "omega", 3, n, vec3(p.w));
-  put(v, comm, "diameter", 1, n, p.d.data());
-  put(v, comm, "mass", 1, n, p.m.data());
-  if (p.thermal()) {
-    put(v, comm, "temperature", 1, n, p.T.data());
-    put(v, comm, "heat_capacity", 1, n, p.cp.data());
-  }
+  const bool with_contacts = checkpoint;
+  std::vector<Real> rows;
+  p.visit([&](const particles::AttributeInfo& info, const auto& a) {
+    if (!info.has(checkpoint ? particles::kCheckpoint : particles::kSnapshot)) return;
+    constexpr int w = particles::width_of<typename std::decay_t<decltype(a)>::value_type>();
+    rows.resize(static_cast<size_t>(n) * w);
+    for (PetscInt i = 0; i < n; ++i) {
+      if constexpr (w == 3) particles::put_doubles(a[i], &rows[static_cast<size_t>(i) * 3]);
+      else rows[i] = static_cast<Real>(a[i]);  // an id as its value
+    }
+    put(v, comm, info.name, w, n, rows.data());
+  });
   long long m_total = 0;
   if (with_contacts) {
     const particles::ContactMemos memos = dem.memos();
-    std::vector<Real> count(n), rows;
+    std::vector<Real> count(n);
+    rows.clear();
     for (PetscInt i = 0; i < n; ++i) {
       count[i] = memos.start[i + 1] - memos.start[i];
       for (auto k = memos.start[i]; k < memos.start[i + 1]; ++k) {
@@ -211,7 +217,8 @@ void write_particle_checkpoint(MPI_Comm comm, const std::string& path, dem::DemS
   commit_file(comm, tmp, path);
 }
 
-long long read_particles(MPI_Comm comm, const std::string& path, const std::string& key, dem::DemSolver& dem) {
+long long read_particles(MPI_Comm comm, const std::string& path, const std::string& key, dem::DemSolver& dem,
+                         bool restart) {
   int rank = 0, size = 1;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &size);
@@ -235,60 +242,68 @@ long long read_particles(MPI_Comm comm, const std::string& path, const std::stri
   auto finite = [](double v) { return std::isfinite(v); };
   auto positive = [](double v) { return std::isfinite(v) && v > 0; };
   std::vector<double> all, diameter;  // rank 0 only
-  // Reads one dataset on rank 0, checks it with check(all) there, and hands every rank its rows.
-  auto load = [&](const char* name, int bs, auto&& check, auto&& put) {
+  // The checks of each attribute's rule (particles::AttributeRule), on rank 0's whole array.
+  auto check = [&](const particles::AttributeInfo& info, const std::vector<double>& a, int bs) -> std::string {
+    using R = particles::AttributeRule;
+    switch (info.rule) {
+      case R::None: return "";
+      case R::Finite: return first_bad(r, info.name, a, bs, finite, "values must be finite");
+      case R::Positive: return first_bad(r, info.name, a, bs, positive, (std::string(info.name) + " must be > 0").c_str());
+      case R::Id: {
+        std::string e = first_bad(r, info.name, a, 1, whole, "ids are whole numbers >= 0");
+        if (!e.empty()) return e;
+        std::vector<double> sorted(a);
+        std::sort(sorted.begin(), sorted.end());
+        const auto dup = std::adjacent_find(sorted.begin(), sorted.end());
+        return dup == sorted.end() ? std::string() : r.where(format("dataset /particles/id: id %.0f occurs more than once", *dup));
+      }
+      case R::InDomain:
+        for (size_t k = 0; k < a.size(); ++k)
+          if (!std::isfinite(a[k]) || a[k] < lo[k % 3] || a[k] > hi[k % 3])
+            return r.where(format("dataset /particles/%s, row %zu: %c = %.17g m is %s the case's domain [%g, %g] m", info.name,
+                                  k / 3, "xyz"[k % 3], a[k], std::isfinite(a[k]) ? "outside" : "not finite, and not in",
+                                  lo[k % 3], hi[k % 3]));
+        return "";
+      case R::Mass:
+        // The file holds no density; a mass whose density m / (pi d^3/6) is outside 1..1e5 kg/m^3 belongs to
+        // another diameter (a unit slip, a damaged row) and would give contact and drag forces that make no sense.
+        for (size_t k = 0; k < a.size(); ++k) {
+          const double rho = a[k] / particles::sphere_volume(diameter[k]);
+          if (!(std::isfinite(a[k]) && a[k] > 0 && rho >= 1 && rho <= 1e5))
+            return r.where(format("dataset /particles/%s, row %zu: %.17g kg with diameter %.17g m is a density of %.6g "
+                                  "kg/m^3; masses must be > 0 and match the diameter at a density of 1 to 1e5 kg/m^3",
+                                  info.name, k, a[k], diameter[k], rho));
+        }
+        return "";
+    }
+    return "";
+  };
+  // Every attribute a file holds: the snapshot ones always; the checkpoint-only ones (the coupling's state)
+  // when the run continues one (restart), and otherwise when the file has them.
+  p.visit([&](const particles::AttributeInfo& info, auto& a) {
+    using T = typename std::decay_t<decltype(a)>::value_type;
+    constexpr int bs = particles::width_of<T>();
+    if (!info.has(particles::kCheckpoint)) return;
+    int present = 1;
+    if (!info.has(particles::kSnapshot) && !restart) {
+      if (rank == 0) present = r.has(info.name);
+      CFD_MPI(MPI_Bcast(&present, 1, MPI_INT, 0, comm));
+    }
+    if (!present) return;  // zero, as set by resize
     all.clear();
     std::string e;
     if (rank == 0) {
-      e = r.read(name, bs, total, all);
-      if (e.empty()) e = check(all);
+      e = r.read(info.name, bs, total, all);
+      if (e.empty() && std::string(info.name) == "diameter") diameter = all;  // for the masses' check
+      if (e.empty()) e = check(info, all, bs);
     }
     throw_input_error_if_any(comm, e);
     const std::vector<double> mine = scatter_rows(comm, all, bs, rows);
-    for (size_t i = 0; i < n; ++i) put(first + i, &mine[static_cast<size_t>(bs) * i]);
-  };
-  load("id", 1, [&](const std::vector<double>& a) {
-    std::string e = first_bad(r, "id", a, 1, whole, "ids are whole numbers >= 0");
-    if (!e.empty()) return e;
-    std::vector<double> sorted(a);
-    std::sort(sorted.begin(), sorted.end());
-    const auto dup = std::adjacent_find(sorted.begin(), sorted.end());
-    return dup == sorted.end() ? std::string() : r.where(format("dataset /particles/id: id %.0f occurs more than once", *dup));
-  }, [&](size_t i, const double* a) { p.id[i] = static_cast<particles::Id>(a[0]); });
-  load("position", 3, [&](const std::vector<double>& a) {
-    for (size_t k = 0; k < a.size(); ++k)
-      if (!std::isfinite(a[k]) || a[k] < lo[k % 3] || a[k] > hi[k % 3])
-        return r.where(format("dataset /particles/position, row %zu: %c = %.17g m is %s the case's domain [%g, %g] m",
-                              k / 3, "xyz"[k % 3], a[k], std::isfinite(a[k]) ? "outside" : "not finite, and not in",
-                              lo[k % 3], hi[k % 3]));
-    return std::string();
-  }, [&](size_t i, const double* a) { p.x[i] = {a[0], a[1], a[2]}; });
-  load("velocity", 3, [&](const std::vector<double>& a) { return first_bad(r, "velocity", a, 3, finite, "values must be finite"); },
-       [&](size_t i, const double* a) { p.v[i] = {a[0], a[1], a[2]}; });
-  load("omega", 3, [&](const std::vector<double>& a) { return first_bad(r, "omega", a, 3, finite, "values must be finite"); },
-       [&](size_t i, const double* a) { p.w[i] = {a[0], a[1], a[2]}; });
-  load("diameter", 1, [&](const std::vector<double>& a) {
-    diameter = a;
-    return first_bad(r, "diameter", a, 1, positive, "diameters must be > 0");
-  }, [&](size_t i, const double* a) { p.d[i] = a[0]; });
-  // The file holds no density; a mass whose density m / (pi d^3/6) is outside 1..1e5 kg/m^3 belongs to
-  // another diameter (a unit slip, a damaged row) and would give contact and drag forces that make no sense.
-  load("mass", 1, [&](const std::vector<double>& a) {
-    for (size_t k = 0; k < a.size(); ++k) {
-      const double rho = a[k] / particles::sphere_volume(diameter[k]);
-      if (!(std::isfinite(a[k]) && a[k] > 0 && rho >= 1 && rho <= 1e5))
-        return r.where(format("dataset /particles/mass, row %zu: %.17g kg with diameter %.17g m is a density of %.6g "
-                              "kg/m^3; masses must be > 0 and match the diameter at a density of 1 to 1e5 kg/m^3",
-                              k, a[k], diameter[k], rho));
+    for (size_t i = 0; i < n; ++i) {
+      if constexpr (bs == 3) particles::get_doubles(a[first + i], &mine[3 * i]);
+      else a[first + i] = static_cast<T>(mine[i]);
     }
-    return std::string();
-  }, [&](size_t i, const double* a) { p.m[i] = a[0]; });
-  if (p.thermal()) {
-    load("temperature", 1, [&](const std::vector<double>& a) { return first_bad(r, "temperature", a, 1, positive, "temperatures must be > 0 K"); },
-         [&](size_t i, const double* a) { p.T[i] = a[0]; });
-    load("heat_capacity", 1, [&](const std::vector<double>& a) { return first_bad(r, "heat_capacity", a, 1, positive, "heat capacities must be > 0"); },
-         [&](size_t i, const double* a) { p.cp[i] = a[0]; });
-  }
+  });
   particles::ContactMemos memos;
   memos.start.assign(first + 1, 0);  // particles already present carry no history
   if (has_contacts) {

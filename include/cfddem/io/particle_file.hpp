@@ -1,6 +1,7 @@
-// Particles in HDF5 (group /particles), shared by snapshots and checkpoints:
-//   id, diameter, mass [, temperature, heat_capacity]   (N)
-//   position, velocity, omega                           (N, 3)
+// Particles in HDF5 (group /particles), shared by snapshots and checkpoints: one dataset per attribute of
+// particles::ParticleStore::visit() with the flag kSnapshot (kCheckpoint in checkpoints), (N) or (N, 3):
+//   id, position, velocity, omega, diameter, mass [, temperature, heat_capacity]
+//   [gas_force, other_impulse]                            -- checkpoints of coupled runs only
 //   contact_count (N) and contacts (M, 4): partner id, tangential spring (x, y, z)   -- checkpoints only
 // Rows are the owned particles of all ranks, rank after rank. Any such file can start a run
 // (particles.file): a settled bed written by an earlier run, or a checkpoint, which also restores the
@@ -14,15 +15,17 @@
 
 namespace cfddem::io {
 
-// Collective: writes the particles into the open HDF5 viewer; with_contacts adds the contact history.
-// Returns the global count.
-long long write_particles(PetscViewer v, MPI_Comm comm, const dem::DemSolver& dem, bool with_contacts);
+// Collective: writes the particles into the open HDF5 viewer; checkpoint adds the attributes that only
+// checkpoints hold and the contact history. Returns the global count.
+long long write_particles(PetscViewer v, MPI_Comm comm, const dem::DemSolver& dem, bool checkpoint);
 // Collective: a checkpoint file (particles with contact history, attributes time and step), written under a
 // temporary name and renamed into place. Refreshes the DEM's lists first (DemSolver::refresh).
 void write_particle_checkpoint(MPI_Comm comm, const std::string& path, dem::DemSolver& dem, Real t, Int step);
 // Collective: reads a particle file written by either of the above; each rank takes an equal share of the
 // rows as owned particles (DemSolver::setup() sends them to their owners) with their contact history when
-// the file has one. Throws InputError naming the file (and key) when it cannot be read. Returns the count.
-long long read_particles(MPI_Comm comm, const std::string& path, const std::string& key, dem::DemSolver& dem);
+// the file has one. restart: the checkpoint-only attributes are required (otherwise read when present).
+// Throws InputError naming the file (and key) when it cannot be read. Returns the count.
+long long read_particles(MPI_Comm comm, const std::string& path, const std::string& key, dem::DemSolver& dem,
+                         bool restart = false);
 
 }  // namespace cfddem::io

@@ -2,12 +2,17 @@
 // other ranks' particles near this rank's box) in [n_owned, size()). Units SI.
 //
 // Per particle: id, position, velocity, angular velocity, diameter, mass, and the force and torque
-// accumulators (owned only). Temperature and heat capacity are allocated only when the case is thermal.
-// Contact history does not live here but in the DEM's contact lists (dem/), which move it with its
-// particles (comm/).
+// accumulators (owned only). Temperature and heat capacity are allocated only when the case is thermal,
+// the coupling force and impulse only when the particles are coupled to the gas. Contact history does not
+// live here but in the DEM's contact lists (dem/), which move it with its particles (comm/).
+//
+// The attributes are listed once, in ParticleStore::visit(): every operation on all of them (resize,
+// move, permute, migration and halo records, snapshot and checkpoint files) goes through that table, so
+// a new attribute is one line there.
 #pragma once
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "cfddem/core/types.hpp"
@@ -19,6 +24,33 @@ using Id = std::int64_t;
 // Volume of a sphere of diameter d [m^3], and its mass at density rho [kg] (the store's masses are these).
 inline Real sphere_volume(Real d) { return M_PI * d * d * d / 6; }
 inline Real sphere_mass(Real rho, Real d) { return rho * M_PI * d * d * d / 6; }
+
+// What an attribute takes part in (ParticleStore::visit).
+enum AttributeFlag : unsigned {
+  kMigrated = 1,     // travels with its particle to a new owner
+  kGhosted = 2,      // copied to the ghosts when the halo is built
+  kRefreshed = 4,    // refreshed on the ghosts at every DEM sub-step (HaloPlan::gather)
+  kSnapshot = 8,     // written to snapshots (and read back from any particle file)
+  kCheckpoint = 16,  // written to checkpoints (a superset of kSnapshot)
+};
+// How a particle file's values of an attribute are checked when read (io/particle_file.cpp).
+enum class AttributeRule { None, Id, InDomain, Finite, Positive, Mass };
+
+struct AttributeInfo {
+  const char* name;  // dataset name in /particles of a particle file
+  const char* unit;
+  unsigned flags;
+  AttributeRule rule;
+  bool has(unsigned f) const { return (flags & f) == f; }
+};
+
+// Components per particle of an attribute array (1 for ids and scalars, 3 for vectors), and its values
+// as doubles: in a file an id is its value, in a message its bits.
+template <class T> constexpr int width_of() { return std::is_same_v<T, Vec3> ? 3 : 1; }
+inline void put_doubles(const Vec3& a, double* out) { out[0] = a[0]; out[1] = a[1]; out[2] = a[2]; }
+inline void put_doubles(Real a, double* out) { out[0] = a; }
+inline void get_doubles(Vec3& a, const double* in) { a = {in[0], in[1], in[2]}; }
+inline void get_doubles(Real& a, const double* in) { a = in[0]; }
 
 class ParticleStore {
  public:
@@ -63,7 +95,32 @@ class ParticleStore {
   // Bytes held per particle slot (capacity-based), for the memory report.
   size_t bytes() const;
 
+  // The attribute table: calls fn(AttributeInfo, array) for every allocated attribute array, in a fixed
+  // order. The arrays are std::vector<Id>, std::vector<Real> or std::vector<Vec3>.
+  template <class Fn> void visit(Fn&& fn) { visit_all(*this, fn); }
+  template <class Fn> void visit(Fn&& fn) const { visit_all(*this, fn); }
+
  private:
+  template <class Store, class Fn> static void visit_all(Store& s, Fn& fn) {
+    using R = AttributeRule;
+    constexpr unsigned all = kMigrated | kGhosted | kSnapshot | kCheckpoint, moving = all | kRefreshed;
+    fn(AttributeInfo{"id", "", all, R::Id}, s.id);
+    fn(AttributeInfo{"position", "m", moving, R::InDomain}, s.x);
+    fn(AttributeInfo{"velocity", "m/s", moving, R::Finite}, s.v);
+    fn(AttributeInfo{"omega", "1/s", moving, R::Finite}, s.w);
+    fn(AttributeInfo{"diameter", "m", all, R::Positive}, s.d);
+    fn(AttributeInfo{"mass", "kg", all, R::Mass}, s.m);
+    fn(AttributeInfo{"force", "N", 0, R::None}, s.f);
+    fn(AttributeInfo{"torque", "N m", 0, R::None}, s.tq);
+    if (s.thermal_) {
+      fn(AttributeInfo{"temperature", "K", moving, R::Positive}, s.T);
+      fn(AttributeInfo{"heat_capacity", "J/(kg K)", all, R::Positive}, s.cp);
+    }
+    if (s.coupled_) {
+      fn(AttributeInfo{"gas_force", "N", kMigrated | kCheckpoint, R::Finite}, s.fe);
+      fn(AttributeInfo{"other_impulse", "N s", kMigrated | kCheckpoint, R::Finite}, s.fn);
+    }
+  }
   bool thermal_, coupled_;
   size_t n_owned_ = 0;
 };
