@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(cfddem VERSION 0.1.0 LANGUAGES C CXX)
+project(cfddem VERSION 0.2.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -52,12 +52,12 @@ cfddem_module(config SOURCES src/config/schema.cpp src/config/case.cpp DEPS cfdd
 cfddem_module(grid   SOURCES src/grid/grid.cpp DEPS cfddem_config)
 cfddem_module(bc     SOURCES src/bc/boundaries.cpp DEPS cfddem_grid)
 cfddem_module(gas    SOURCES src/gas/gas_solver.cpp src/gas/pressure.cpp src/gas/properties.cpp src/gas/porous.cpp
-                     DEPS cfddem_bc)
+                     DEPS cfddem_bc HDF5::HDF5)
 cfddem_module(particles SOURCES src/particles/store.cpp DEPS cfddem_core)
 cfddem_module(comm   SOURCES src/comm/decomposition.cpp src/comm/exchange.cpp DEPS cfddem_particles)
 cfddem_module(dem    SOURCES src/dem/dem_solver.cpp src/dem/insertion.cpp DEPS cfddem_comm)
 cfddem_module(coupling SOURCES src/coupling/coupler.cpp DEPS cfddem_gas cfddem_dem)
-cfddem_module(io     SOURCES src/io/snapshot.cpp src/io/particle_file.cpp DEPS cfddem_gas cfddem_dem HDF5::HDF5)
+cfddem_module(io     SOURCES src/io/snapshot.cpp src/io/particle_file.cpp src/io/checkpoint.cpp DEPS cfddem_gas cfddem_dem HDF5::HDF5)
 cfddem_module(diag   SOURCES src/diag/monitors.cpp src/diag/bubbles.cpp DEPS cfddem_gas)
 cfddem_module(app    SOURCES src/app/simulation.cpp src/app/cli.cpp DEPS cfddem_io cfddem_diag cfddem_coupling)
 

@@ -36,7 +36,7 @@ boundaries:
   z_max: {type: outlet}
 time: {end: 1, dt: 1e-3}
 )", nx * h, ny * h, nz * h, nx, ny, nz, 0.3 * nx * h, 0.2 * nz * h, 0.7 * nx * h, 0.5 * nz * h), "bench");
-    app::Simulation sim(PETSC_COMM_WORLD, cfg, app::RunOptions{false, false});
+    app::Simulation sim(PETSC_COMM_WORLD, cfg, app::RunOptions{false, false, ""});
     Real t = 0;
     for (int s = 0; s < 2; ++s, t += 1e-3) sim.gas().step(t, 1e-3);  // warm-up: set-up, first solves
     std::vector<double> step_s, press_s;

@@ -19,6 +19,8 @@ const char* kUsage =
     "usage: mpirun -np N cfddem [options] case.yaml [PETSc options]\n"
     "\n"
     "  case.yaml          run the case (see docs/case-format.md)\n"
+    "  --restart FILE     continue the run from a checkpoint (output.directory/checkpoint.h5) as if it had\n"
+    "                     not stopped; the case may change only in the keys docs/output.md lists\n"
     "  --check case.yaml  validate the case and print it fully resolved (defaults, units); no time step is\n"
     "                     taken, but everything the run sets up first is checked: the grid and its split\n"
     "                     between the ranks (run under mpirun -np N to check N), the particles (groups and\n"
@@ -75,7 +77,7 @@ int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  std::string case_path;
+  std::string case_path, restart;
   bool check = false;
   bool usage_error = false;
   for (int i = 1; i < argc; ++i) {
@@ -97,11 +99,20 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (a == "--check") { check = true; continue; }
+    if (a == "--restart") {
+      if (i + 1 >= argc || argv[i + 1][0] == '-') {
+        if (rank == 0) std::cerr << "cfddem: error: --restart needs a checkpoint file (--restart out/checkpoint.h5)\n";
+        usage_error = true;
+        break;
+      }
+      restart = argv[++i];
+      continue;
+    }
     // Our options have two dashes, PETSc's one: an unknown --option is a typo or an option of a newer
     // cfddem, and must not reach PETSc, which would ignore it and run the case as if it were not there.
     if (a.rfind("--", 0) == 0) {
-      if (rank == 0) std::cerr << "cfddem: error: unknown option '" << a << "' (cfddem's options: --check, --schema, "
-                                  "--version, --help; PETSc options take one dash)\n";
+      if (rank == 0) std::cerr << "cfddem: error: unknown option '" << a << "' (cfddem's options: --restart, --check, "
+                                  "--schema, --version, --help; PETSc options take one dash)\n";
       usage_error = true;
       break;
     }
@@ -142,8 +153,13 @@ int main(int argc, char** argv) {
   // PETSc sees only its own options: cfddem's (--check) and the case path stay out of its option table, so
   // that what it reports unused is what the user gave it.
   std::vector<char*> petsc_argv{argv[0]};
-  for (int i = 1; i < argc; ++i)
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--restart") {
+      ++i;  // and its file
+      continue;
+    }
     if (std::string(argv[i]) != "--check" && argv[i] != case_path) petsc_argv.push_back(argv[i]);
+  }
   int petsc_argc = static_cast<int>(petsc_argv.size());
   petsc_argv.push_back(nullptr);
   char** pargv = petsc_argv.data();
@@ -157,11 +173,11 @@ int main(int argc, char** argv) {
     if (check) {
       // Everything the run sets up before its first step, without output: what would stop the run at its
       // start stops the check with the same message.
-      Simulation sim(PETSC_COMM_WORLD, cfg, RunOptions{false, false});
+      Simulation sim(PETSC_COMM_WORLD, cfg, RunOptions{false, false, restart});
       const std::string what = sim.describe();
       if (rank == 0) std::cout << config::resolved_text(cfg) << what;
     } else {
-      Simulation sim(PETSC_COMM_WORLD, cfg);
+      Simulation sim(PETSC_COMM_WORLD, cfg, RunOptions{true, true, restart});
       sim.run();
     }
   } catch (const InputError& e) {  // raised collectively

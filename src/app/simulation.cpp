@@ -6,6 +6,7 @@
 
 #include "cfddem/core/log.hpp"
 #include "cfddem/dem/insertion.hpp"
+#include "cfddem/io/checkpoint.hpp"
 #include "cfddem/io/particle_file.hpp"
 
 namespace cfddem::app {
@@ -111,11 +112,17 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
   }
   gas_ = std::make_unique<gas::GasSolver>(*grid_, cfg_);
   gas_->initialize();
+  const bool restart = !opt_.restart.empty();
+  RunState saved;
+  if (restart) saved = io::read_checkpoint_state(comm, opt_.restart, "--restart", *gas_);
   if (cfg_.particles.any()) {
     dec_ = std::make_unique<comm::Decomposition>(comm, grid_->rank_cuts());
     dem_ = std::make_unique<dem::DemSolver>(*dec_, dem_params(cfg_));
     particles::Id next = 0;
-    if (!cfg_.particles.file.empty()) {
+    if (restart) {
+      // the checkpoint's particles are the run's particles: neither the groups nor particles.file again
+      io::read_particles(comm, opt_.restart, "--restart", *dem_, true);
+    } else if (!cfg_.particles.file.empty()) {
       io::read_particles(comm, cfg_.particles.file, cfg_.file + ": particles.file", *dem_);
       // new groups get ids after the file's
       long long top = -1;
@@ -123,7 +130,8 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
       CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &top, 1, MPI_LONG_LONG, MPI_MAX, comm));
       next = top + 1;
     }
-    const std::vector<particles::Id> first = insert_groups(cfg_, *dec_, *dem_, next);
+    const std::vector<particles::Id> first =
+        restart ? std::vector<particles::Id>{next} : insert_groups(cfg_, *dec_, *dem_, next);
     try {
       dem_->setup();
     } catch (const InputError& e) {  // the halo against the rank boxes, raised on every rank alike
@@ -132,7 +140,7 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
     // Each group is free of overlaps in itself, and a bed from a file has its own (settled) overlaps; but
     // two sources put in the same place would start with overlaps of up to a diameter and explode.
     const size_t sources = cfg_.particles.groups.size() + (cfg_.particles.file.empty() ? 0 : 1);
-    if (!cfg_.particles.frozen && sources > 1) {
+    if (!restart && !cfg_.particles.frozen && sources > 1) {
       auto source = [&first](particles::Id id) { return std::upper_bound(first.begin(), first.end(), id) - first.begin(); };
       const long long n = dem_->count_overlaps(1e-6, [&](particles::Id a, particles::Id b) { return source(a) != source(b); });
       if (n > 0)
@@ -143,6 +151,13 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
     coupler_ = std::make_unique<coupling::Coupler>(*gas_, *dem_, cfg_);
     coupler_->deposit_volume();
     gas_->initialize(true);  // the initial gas state with the particles' gas fraction
+  }
+  if (restart) {
+    restore(saved);
+    io::read_checkpoint_gas(comm, opt_.restart, *gas_, t_, step_);
+    if (coupler_) coupler_->load(saved);
+  } else {
+    next_out_ = cfg_.output.interval > 0 ? cfg_.output.interval : 1e300;
   }
   if (dem_ && !cfg_.particles.frozen) {
     const Real tc = dem_->collision_time();
@@ -155,10 +170,39 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
       log0(comm, format("warning: particles.dt = %.3e s exceeds t_c/10 = %.3e s; restitution will be inaccurate\n", dem_dt_, tc / 10));
   }
   if (opt_.write_output) {
+    const RunState* resume = restart ? &saved : nullptr;
     snap_ = std::make_unique<io::SnapshotWriter>(*gas_, cfg_.output.directory, dem_.get());
-    mon_ = std::make_unique<diag::Monitors>(*gas_, cfg_.output);
-    if (cfg_.output.bubbles.interval > 0) bubbles_ = std::make_unique<diag::BubbleMonitor>(*gas_, cfg_);
+    if (restart) snap_->load(saved);
+    mon_ = std::make_unique<diag::Monitors>(*gas_, cfg_.output, resume);
+    if (cfg_.output.bubbles.interval > 0) bubbles_ = std::make_unique<diag::BubbleMonitor>(*gas_, cfg_, resume);
   }
+}
+
+RunState Simulation::state() const {
+  RunState s;
+  s.put("run.time", t_);
+  s.put("run.step", static_cast<double>(step_));
+  s.put("run.dt", dt_);
+  s.put("run.next_output", next_out_);
+  s.put("run.next_monitor", next_mon_);
+  s.put("run.next_bubbles", next_bub_);
+  s.put_text("case.resolved", config::resolved_text(cfg_));
+  s.put_text("case.file", cfg_.file);
+  if (coupler_) coupler_->save(s);
+  if (snap_) snap_->save(s);
+  if (mon_) mon_->save(s);
+  if (bubbles_) bubbles_->save(s);
+  return s;
+}
+
+void Simulation::restore(const RunState& s) {
+  t_ = s.get("run.time");
+  step_ = static_cast<Int>(s.get("run.step"));
+  dt_ = s.get("run.dt");
+  next_out_ = s.get("run.next_output");
+  next_mon_ = s.get("run.next_monitor");
+  next_bub_ = s.get("run.next_bubbles");
+  checkpoint_step_ = step_;
 }
 
 Simulation::~Simulation() = default;
@@ -202,7 +246,7 @@ void Simulation::record_bubbles(Real dt) {
 }
 
 void Simulation::write_checkpoint() {
-  io::write_particle_checkpoint(comm_, cfg_.output.directory + "/checkpoint.h5", *dem_, t_, step_);
+  io::write_checkpoint(comm_, cfg_.output.directory + "/checkpoint.h5", *gas_, dem_.get(), state(), t_, step_);
   checkpoint_step_ = step_;
 }
 
@@ -228,30 +272,36 @@ RunSummary Simulation::run(Real t_stop) {
     }
   }
   const Real out_dt = cfg_.output.interval, mon_dt = cfg_.output.monitor_interval;
-  Real next_out = out_dt > 0 ? t_ + out_dt : 1e300;
-  Real next_mon = t_;
-  Real next_bub = t_;
+  const Real eps_t = 1e-12 * std::max<Real>(1, t_end);
+  if (t_ >= t_end - eps_t && step_ > 0) {  // restarted from the end: nothing is repeated
+    if (opt_.progress) log0(comm_, format("t = %.6e s is already time.end: nothing to do\n", t_));
+    sum.t = t_;
+    return sum;
+  }
   if (snap_ && step_ == 0) snap_->write(t_, step_);
   double last_progress = w0;
   const char* last_limit = "";
   long long last_nsub = 0;
-  Real dt = 0;
-  const Real eps_t = 1e-12 * std::max<Real>(1, t_end);
-  while (t_ < t_end - eps_t) {
-    if (mon_ && t_ >= next_mon - eps_t) {
+  Real& dt = dt_;
+  // Monitor rows and bubble rows at their times (each time once, also across a restart).
+  auto record_monitors = [&] {
+    if (mon_ && t_ >= next_mon_ - eps_t) {
       mon_->record(t_, step_, dt);
-      next_mon = mon_dt > 0 ? next_mon + mon_dt : t_;
+      next_mon_ = mon_dt > 0 ? next_mon_ + mon_dt : t_;
     }
-    if (bubbles_ && t_ >= next_bub - eps_t) {
+    if (bubbles_ && t_ >= next_bub_ - eps_t) {
       record_bubbles(dt);
-      next_bub += cfg_.output.bubbles.interval;
+      next_bub_ += cfg_.output.bubbles.interval;
     }
+  };
+  while (t_ < t_end - eps_t) {
+    record_monitors();
     gas::TimeStepLimit lim{cfg_.time.dt, "fixed"};
     if (cfg_.time.dt <= 0) lim = gas_->stable_dt(cfg_.time.cfl, cfg_.time.dt_max);
     dt = lim.dt;
     // land exactly on output times and the end
     if (t_ + dt > t_end) dt = t_end - t_;
-    if (snap_ && t_ + dt > next_out) dt = next_out - t_;
+    if (snap_ && t_ + dt > next_out_) dt = next_out_ - t_;
     if (dt < cfg_.time.dt_min)
       throw BreakdownError(format("time step %.3e s (%s limit) fell below time.dt_min = %.3e s at step %d, t = %.6e s",
                                   dt, lim.limit, cfg_.time.dt_min, static_cast<int>(step_), t_));
@@ -292,10 +342,10 @@ RunSummary Simulation::run(Real t_stop) {
     ++sum.steps;
     sum.ksp_its += info.ksp_its;
     sum.max_mass_residual = std::max(sum.max_mass_residual, info.mass_residual);
-    if (snap_ && t_ >= next_out - eps_t) {
+    if (snap_ && t_ >= next_out_ - eps_t) {
       snap_->write(t_, step_);
-      if (dem_) write_checkpoint();
-      next_out += out_dt;
+      next_out_ += out_dt;
+      write_checkpoint();
     }
     const double now = wall_time();
     // Rank 0's clock decides, so that the collective particle statistics are called on every rank or none.
@@ -315,10 +365,12 @@ RunSummary Simulation::run(Real t_stop) {
       last_progress = now;
     }
   }
-  if (mon_) mon_->record(t_, step_, dt);
-  if (bubbles_ && t_ >= next_bub - eps_t) record_bubbles(dt);
+  // The end: a last monitor row whatever the interval, a snapshot when there is no interval, and a
+  // checkpoint unless the last output just wrote one (a restart then repeats the rows at the end time).
+  if (mon_ && t_ < next_mon_ - eps_t) mon_->record(t_, step_, dt);
+  record_monitors();
   if (snap_ && out_dt <= 0) snap_->write(t_, step_);
-  if (snap_ && dem_ && checkpoint_step_ != step_) write_checkpoint();  // unless the last output just wrote it
+  if (snap_ && checkpoint_step_ != step_) write_checkpoint();
   sum.t = t_;
   sum.wall_seconds = wall_time() - w0;
   if (dem_) {

@@ -100,6 +100,19 @@ Coupler::~Coupler() {
   DMDestroy(&fda6_);
 }
 
+void Coupler::save(RunState& state) const {
+  state.put("coupler.acc_dt", acc_dt_);
+  const auto& t = totals_;
+  state.put("coupler.totals", {t.drag_impulse[0], t.drag_impulse[1], t.drag_impulse[2], t.pressure_impulse[0],
+                               t.pressure_impulse[1], t.pressure_impulse[2], t.heat});
+}
+
+void Coupler::load(const RunState& state) {
+  acc_dt_ = state.get("coupler.acc_dt");
+  const auto& a = state.array("coupler.totals", 7);
+  totals_ = ExchangeTotals{{a[0], a[1], a[2]}, {a[3], a[4], a[5]}, a[6]};
+}
+
 Coupler::Stencil Coupler::stencil(const Vec3& x) const {
   Stencil s;
   for (int d = 0; d < 3; ++d) {

@@ -6,6 +6,7 @@
 
 #include "cfddem/core/error.hpp"
 #include "cfddem/core/log.hpp"
+#include "cfddem/diag/monitors.hpp"
 
 namespace cfddem::diag {
 
@@ -75,20 +76,31 @@ namespace {
 constexpr int kStat = 7;  // label, volume, gas volume, gas volume x T, volume x x, volume x z, touches the top
 }
 
-BubbleMonitor::BubbleMonitor(gas::GasSolver& gas, const config::CaseConfig& cfg)
+BubbleMonitor::BubbleMonitor(gas::GasSolver& gas, const config::CaseConfig& cfg, const RunState* resume)
     : gas_(gas), threshold_(cfg.output.bubbles.threshold),
       t_ref_(cfg.output.bubbles.reference_temperature > 0 ? cfg.output.bubbles.reference_temperature
                                                           : cfg.initial.temperature),
       path_(cfg.output.directory + "/bubbles.csv") {
   if (!gas.energy()) throw InputError(cfg.file + ": output.bubbles needs the energy equation (gas.energy: true)");
+  if (resume) {
+    const auto& f = resume->array("budget.flows", 5);
+    sum_ = gas::BoundaryFlows{f[0], f[1], f[2], f[3], f[4]};
+    first_ = resume->get("budget.first") != 0;
+    stored0_ = resume->get("budget.stored0");
+  }
   int rank = 0;
   MPI_Comm_rank(gas.grid().comm(), &rank);
   if (rank != 0) return;
-  f_ = std::fopen(path_.c_str(), "w");
-  if (!f_) throw Error("cannot write " + path_);
-  std::fprintf(f_,
-               "time_s,components,bubble_cells,bubble_area_m2,d_eff_m,T_bubble_K,x_bubble_m,z_bubble_m,Tp_max_K,"
-               "heat_to_particles_W,E_in_J,E_out_J,E_walls_J,E_gas_J,E_particles_J,closure_J\n");
+  f_ = open_series(path_,
+                   "time_s,components,bubble_cells,bubble_area_m2,d_eff_m,T_bubble_K,x_bubble_m,z_bubble_m,Tp_max_K,"
+                   "heat_to_particles_W,E_in_J,E_out_J,E_walls_J,E_gas_J,E_particles_J,closure_J\n", resume);
+}
+
+void BubbleMonitor::save(RunState& state) const {
+  state.put("budget.flows", {sum_.inlet_heat, sum_.outlet_heat, sum_.wall_heat, sum_.inlet_mass, sum_.outlet_mass});
+  state.put("budget.first", first_ ? 1.0 : 0.0);
+  state.put("budget.stored0", stored0_);
+  save_series(state, path_, f_);
 }
 
 BubbleMonitor::~BubbleMonitor() {

@@ -1,6 +1,7 @@
 #include "cfddem/diag/monitors.hpp"
 
 #include <cmath>
+#include <filesystem>
 
 #include "cfddem/core/log.hpp"
 
@@ -103,22 +104,53 @@ Real plane_average(gas::GasSolver& gas, const std::string& field, int axis, Real
   return all / static_cast<Real>(g.global_cells() / g.cells()[axis]);
 }
 
-Monitors::Monitors(gas::GasSolver& gas, const config::OutputConfig& out) : gas_(gas), out_(out), dir_(out.directory) {
+std::FILE* open_series(const std::string& path, const std::string& header, const RunState* resume) {
+  namespace fs = std::filesystem;
+  const std::string key = "output.bytes." + fs::path(path).filename().string();
+  if (resume && resume->has(key) && fs::exists(path)) {
+    const auto want = static_cast<std::uintmax_t>(resume->get(key));
+    std::error_code ec;
+    const std::uintmax_t have = fs::file_size(path, ec);
+    if (ec || have < want)
+      throw InputError(format("--restart: %s has %llu bytes, fewer than the %llu it had when '%s' was written; "
+                              "restart from a checkpoint that belongs to this output directory",
+                              path.c_str(), static_cast<unsigned long long>(ec ? 0 : have),
+                              static_cast<unsigned long long>(want), resume->source.c_str()));
+    fs::resize_file(path, want, ec);  // the rows written after the checkpoint
+    std::FILE* f = ec ? nullptr : std::fopen(path.c_str(), "a");
+    if (!f) throw Error("cannot continue " + path);
+    return f;
+  }
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw Error("cannot write " + path);
+  std::fputs(header.c_str(), f);
+  return f;
+}
+
+void save_series(RunState& state, const std::string& path, std::FILE* f) {
+  if (!f) return;
+  std::fflush(f);
+  state.put("output.bytes." + std::filesystem::path(path).filename().string(), static_cast<double>(std::ftell(f)));
+}
+
+Monitors::Monitors(gas::GasSolver& gas, const config::OutputConfig& out, const RunState* resume)
+    : gas_(gas), out_(out), dir_(out.directory) {
   int rank = 0;
   MPI_Comm_rank(gas.grid().comm(), &rank);
   if (rank != 0) return;
-  main_ = std::fopen(path().c_str(), "w");
-  if (!main_) throw Error("cannot write " + path());
-  std::fprintf(main_, "time_s,step,dt_s,mass_kg%s", gas.energy() ? ",energy_J" : "");
-  for (auto& d : out_.pressure_drops) std::fprintf(main_, ",%s_Pa", d.name.c_str());
-  std::fprintf(main_, "\n");
+  std::string header = std::string("time_s,step,dt_s,mass_kg") + (gas.energy() ? ",energy_J" : "");
+  for (auto& d : out_.pressure_drops) header += "," + d.name + "_Pa";
+  main_ = open_series(path(), header + "\n", resume);
   for (auto& p : out_.profiles) {
-    std::string name = dir_ + "/profile_" + p.field + "_" + "xyz"[p.axis] + ".csv";
-    std::FILE* f = std::fopen(name.c_str(), "w");
-    if (!f) throw Error("cannot write " + name);
-    std::fprintf(f, "time_s,position_m,%s\n", p.field.c_str());
-    prof_.push_back(f);
+    const std::string name = dir_ + "/profile_" + p.field + "_" + "xyz"[p.axis] + ".csv";
+    prof_.push_back(open_series(name, "time_s,position_m," + p.field + "\n", resume));
+    prof_paths_.push_back(name);
   }
+}
+
+void Monitors::save(RunState& state) const {
+  save_series(state, path(), main_);
+  for (size_t i = 0; i < prof_.size(); ++i) save_series(state, prof_paths_[i], prof_[i]);
 }
 
 Monitors::~Monitors() {

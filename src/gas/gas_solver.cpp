@@ -1,6 +1,8 @@
 // Finite-volume discretisation of the gas phase; see gas_solver.hpp for the scheme.
 #include "cfddem/gas/gas_solver.hpp"
 
+#include <petscviewerhdf5.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -111,6 +113,47 @@ double GasSolver::field_bytes() const {
     if (f->allocated()) cells += 1;
   const double owned = static_cast<double>(g_.owned().count());
   return 8.0 * (cells * (nl + owned) + 9.0 * (nfl + owned));
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Checkpoints
+// ---------------------------------------------------------------------------------------------------
+
+std::vector<std::pair<grid::Field*, DM>> GasSolver::checkpoint_fields() {
+  std::vector<std::pair<grid::Field*, DM>> f{{&p_, g_.da()}, {&eps_, g_.da()}};
+  if (energy_) f.push_back({&T_, g_.da()});
+  for (int c = 0; c < 3; ++c) f.push_back({&u_[c], g_.fda()});
+  return f;
+}
+
+void GasSolver::save(PetscViewer v) {
+  CFD_PETSC(PetscViewerHDF5PushGroup(v, "/gas"));
+  for (auto [f, dm] : checkpoint_fields()) {
+    f->local_to_global(dm);
+    CFD_PETSC(VecView(f->g, v));
+  }
+  CFD_PETSC(PetscViewerHDF5PopGroup(v));
+}
+
+void GasSolver::load(PetscViewer v, Real t, Int step) {
+  CFD_PETSC(PetscViewerHDF5PushGroup(v, "/gas"));
+  for (auto [f, dm] : checkpoint_fields()) {
+    CFD_PETSC(VecLoad(f->g, v));
+    f->update_ghosts(dm);
+  }
+  CFD_PETSC(PetscViewerHDF5PopGroup(v));
+  // As at the end of the step that wrote them: the boundary conditions of its end time fill the slots
+  // outside the box, then the derived fields follow in the order step() computes them.
+  bc_.update(t);
+  fill_scalar_ghosts(p_, false);
+  fill_scalar_ghosts(eps_, false);
+  if (energy_) fill_scalar_ghosts(T_, true);
+  refresh_velocity();
+  update_properties();
+  update_density();
+  compute_mass_fluxes();
+  store_old_mass();
+  steps_ = step;
 }
 
 // ---------------------------------------------------------------------------------------------------

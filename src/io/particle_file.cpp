@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "cfddem/core/log.hpp"
+#include "cfddem/io/hdf5.hpp"
 #include "cfddem/io/snapshot.hpp"
 
 namespace cfddem::io {
@@ -26,20 +27,6 @@ void put(PetscViewer v, MPI_Comm comm, const char* name, int bs, PetscInt n, con
 
 // A count or an id stored as a double: a whole number in [0, 9e15) (exact in a double below 2^53).
 bool whole(double v) { return std::isfinite(v) && v >= 0 && v < 9e15 && v == std::floor(v); }
-
-// HDF5 errors are ours to report: no library stack dump on stderr while a particle file is checked.
-class QuietHdf5 {
- public:
-  QuietHdf5() {
-    H5Eget_auto2(H5E_DEFAULT, &fn_, &data_);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, fn_, data_); }
-
- private:
-  H5E_auto2_t fn_ = nullptr;
-  void* data_ = nullptr;
-};
 
 // Rank 0's view of a particle file, opened with HDF5 itself: every dataset is checked for presence, shape,
 // type and values before any rank takes its rows, so that a damaged or foreign file stops every rank with one

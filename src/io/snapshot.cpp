@@ -42,9 +42,31 @@ SnapshotWriter::SnapshotWriter(gas::GasSolver& gas, const std::string& directory
 
 SnapshotWriter::~SnapshotWriter() { VecDestroy(&vel_); }
 
+namespace {
+std::string snapshot_name(size_t index) { return format("fields_%06d.h5", static_cast<int>(index)); }
+}  // namespace
+
+void SnapshotWriter::save(RunState& state) const {
+  state.put("output.snapshot_times", times_);
+  state.put("output.snapshot_particles", std::vector<double>(counts_.begin(), counts_.end()));
+}
+
+void SnapshotWriter::load(const RunState& state) {
+  times_ = state.array("output.snapshot_times");
+  const auto& counts = state.array("output.snapshot_particles");
+  counts_.assign(counts.begin(), counts.end());
+  if (dem_ && counts_.size() != times_.size())
+    throw InputError("'" + state.source + "': /run/output.snapshot_particles and output.snapshot_times differ in length");
+  if (!dem_) counts_.clear();
+  files_.clear();
+  for (size_t s = 0; s < times_.size(); ++s) files_.push_back(snapshot_name(s));
+  write_xdmf();
+  if (dem_) write_particles_xdmf();
+}
+
 void SnapshotWriter::write(Real t, Int step) {
   const grid::Grid& g = gas_.grid();
-  const std::string name = format("fields_%06d.h5", static_cast<int>(files_.size()));
+  const std::string name = snapshot_name(files_.size());
   const std::string path = dir_ + "/" + name, tmp = path + ".tmp";
   PetscViewer v;
   CFD_PETSC(PetscViewerHDF5Open(g.comm(), tmp.c_str(), FILE_MODE_WRITE, &v));

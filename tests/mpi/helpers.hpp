@@ -40,6 +40,6 @@ inline int rank_of(MPI_Comm c) {
   return r;
 }
 
-inline app::RunOptions quiet() { return app::RunOptions{false, false}; }
+inline app::RunOptions quiet() { return app::RunOptions{false, false, ""}; }
 
 }  // namespace cfddem::test

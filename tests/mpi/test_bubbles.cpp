@@ -126,7 +126,7 @@ output:
   bubbles: {interval: 0.005}
 )", dir.c_str()));
   {
-    app::Simulation sim(PETSC_COMM_WORLD, cfg, app::RunOptions{true, false});
+    app::Simulation sim(PETSC_COMM_WORLD, cfg, app::RunOptions{true, false, ""});
     sim.run();
   }
   if (test::rank_of(PETSC_COMM_WORLD) != 0) return;

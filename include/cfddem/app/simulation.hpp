@@ -2,6 +2,9 @@
 #pragma once
 #include <memory>
 
+#include <string>
+
+#include "cfddem/core/run_state.hpp"
 #include "cfddem/coupling/coupler.hpp"
 #include "cfddem/dem/dem_solver.hpp"
 #include "cfddem/diag/bubbles.hpp"
@@ -26,6 +29,7 @@ struct RunSummary {
 struct RunOptions {
   bool write_output = true;  // snapshots, monitors
   bool progress = true;      // progress lines on rank 0
+  std::string restart;       // a full checkpoint to continue from (--restart), or empty
 };
 
 class Simulation {
@@ -60,8 +64,12 @@ class Simulation {
   void record_bubbles(Real dt);  // collective
   Real t_ = 0;
   Int step_ = 0;
-  Int checkpoint_step_ = -1;  // step of the last particle checkpoint
-  void write_checkpoint();    // collective
+  Real dt_ = 0;                // the last flow step [s]
+  Real next_out_ = 1e300, next_mon_ = 0, next_bub_ = 0;  // next snapshot, monitor and bubbles times [s]
+  Int checkpoint_step_ = -1;   // step of the last checkpoint
+  RunState state() const;      // the run's small state for a checkpoint (rank 0 holds the series' lengths)
+  void restore(const RunState& s);
+  void write_checkpoint();     // collective
 };
 
 }  // namespace cfddem::app

@@ -21,6 +21,7 @@
 
 #include <vector>
 
+#include "cfddem/core/run_state.hpp"
 #include "cfddem/coupling/closures.hpp"
 #include "cfddem/coupling/kernel.hpp"
 #include "cfddem/dem/dem_solver.hpp"
@@ -53,6 +54,10 @@ class Coupler {
   Vec3 gas_momentum_loss(Real dt) const;
   Real gas_heat_loss(Real dt) const;
   const Kernel& kernel() const { return kernel_; }
+  // What carries over from one flow step to the next (the time the particles' other_impulse has summed
+  // over, the last exchange's totals), for a checkpoint.
+  void save(RunState& state) const;
+  void load(const RunState& state);
 
  private:
   struct Stencil {

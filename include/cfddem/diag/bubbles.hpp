@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "cfddem/core/run_state.hpp"
 #include "cfddem/gas/gas_solver.hpp"
 
 namespace cfddem::diag {
@@ -36,8 +37,9 @@ struct ParticleHeat {       // summed over ranks by the caller
 
 class BubbleMonitor {
  public:
-  // Collective.
-  BubbleMonitor(gas::GasSolver& gas, const config::CaseConfig& cfg);
+  // Collective. resume: the state of the checkpoint a restart continues (the budget's sums, bubbles.csv's
+  // length), or null.
+  BubbleMonitor(gas::GasSolver& gas, const config::CaseConfig& cfg, const RunState* resume = nullptr);
   ~BubbleMonitor();
   BubbleMonitor(const BubbleMonitor&) = delete;
   BubbleMonitor& operator=(const BubbleMonitor&) = delete;
@@ -46,6 +48,8 @@ class BubbleMonitor {
   // Collective: one row of bubbles.csv (rank 0 writes).
   void record(Real t, const ParticleHeat& p);
   Real reference_temperature() const { return t_ref_; }
+  // The budget's sums and the series' length, for a checkpoint.
+  void save(RunState& state) const;
   std::string path() const { return path_; }
 
  private:

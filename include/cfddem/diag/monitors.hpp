@@ -5,9 +5,18 @@
 #include <string>
 #include <vector>
 
+#include "cfddem/core/run_state.hpp"
 #include "cfddem/gas/gas_solver.hpp"
 
 namespace cfddem::diag {
+
+// An output series (a CSV file that grows by rows), on rank 0. Without resume: a new file with its header.
+// On a restart: the file as the checkpoint left it, for appending; rows that the stopped run wrote after
+// its checkpoint are cut off. A series the checkpoint does not know, or whose file is gone, starts anew
+// with its header. Throws InputError when the file is shorter than it was at the checkpoint.
+std::FILE* open_series(const std::string& path, const std::string& header, const RunState* resume);
+// The series' length in bytes for the checkpoint (rank 0; the other ranks record nothing).
+void save_series(RunState& state, const std::string& path, std::FILE* f);
 
 // Sum over the domain of eps rho V [kg]. Collective.
 Real gas_mass(gas::GasSolver& gas);
@@ -20,10 +29,13 @@ std::vector<Real> profile(gas::GasSolver& gas, const std::string& field, int axi
 
 class Monitors {
  public:
-  Monitors(gas::GasSolver& gas, const config::OutputConfig& out);
+  // resume: the state of the checkpoint a restart continues (open_series), or null.
+  Monitors(gas::GasSolver& gas, const config::OutputConfig& out, const RunState* resume = nullptr);
   ~Monitors();
   // Collective: appends one row to monitors.csv and each profile file.
   void record(Real t, Int step, Real dt);
+  // The series' lengths, for a checkpoint (rank 0).
+  void save(RunState& state) const;
   std::string path() const { return dir_ + "/monitors.csv"; }
 
  private:
@@ -32,6 +44,7 @@ class Monitors {
   std::string dir_;
   std::FILE* main_ = nullptr;
   std::vector<std::FILE*> prof_;
+  std::vector<std::string> prof_paths_;
 };
 
 }  // namespace cfddem::diag

@@ -15,8 +15,11 @@
 // coefficient and an explicit part (momentum: -K u + f on the faces of each velocity component; energy:
 // -H T + Q at cell centres). They are allocated on request.
 #pragma once
+#include <petscviewer.h>
+
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "cfddem/bc/boundaries.hpp"
 #include "cfddem/gas/pressure.hpp"
@@ -88,6 +91,17 @@ class GasSolver {
   Int pressure_levels() const { return psolve_->levels(); }
   // Local bytes held by the solver's fields.
   double field_bytes() const;
+
+  // ---- checkpoints (io/checkpoint.cpp) ----
+  // The fields a checkpoint holds, as (field, its DMDA): pressure, temperature, gas fraction and the face
+  // velocities. Everything else the next step reads (density, properties, mass fluxes, the old mass
+  // eps rho) is a function of these and of the boundary conditions at that time, recomputed on load.
+  std::vector<std::pair<grid::Field*, DM>> checkpoint_fields();
+  // Collective: writes them into the open HDF5 viewer, group /gas.
+  void save(PetscViewer v);
+  // Collective: reads them from group /gas (any rank count: natural ordering) and rebuilds the rest as at
+  // the end of the step that wrote them, at time t after `step` steps. The caller has checked the datasets.
+  void load(PetscViewer v, Real t, Int step);
 
  private:
   void refresh_scalars();

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "cfddem/core/run_state.hpp"
 #include "cfddem/dem/dem_solver.hpp"
 #include "cfddem/gas/gas_solver.hpp"
 
@@ -20,6 +21,10 @@ class SnapshotWriter {
   // Collective: writes fields_<index>.h5 and rewrites fields.xdmf.
   void write(Real t, Int step);
   const std::string& xdmf_path() const { return xdmf_; }
+  // The series so far (times and particle counts), for a checkpoint; load() takes it back on restart and
+  // rewrites the XDMF files, so that they name the snapshots up to the checkpoint (collective).
+  void save(RunState& state) const;
+  void load(const RunState& state);
   const std::vector<std::string>& files() const { return files_; }
 
  private:
