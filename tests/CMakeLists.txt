@@ -88,3 +88,10 @@ cfd_test(input_errors COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check
 cfd_test(fuzz_inputs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_inputs.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
                              ${PROJECT_SOURCE_DIR} --runs 200
          PROPERTIES PROCESSORS 2 TIMEOUT 600)
+
+# A run stopped and continued with --restart equals the uninterrupted run: bitwise at the same rank count
+# (2, and 4 as 2 x 2), to round-off over the first flow steps at another (1 -> 2, 2 -> 4, 4 -> 1).
+cfd_test(restart_continues_bitwise
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_restart.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
+                 ${_data}/restart_jet.yaml
+         PROPERTIES PROCESSORS 2 TIMEOUT 600)

@@ -186,6 +186,21 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
     CFD_PETSC(MatNullSpaceCreate(g.comm(), PETSC_TRUE, 0, nullptr, &nullspace_));
     CFD_PETSC(MatSetNullSpace(A_, nullspace_));
   }
+  // The Galerkin coarse operators (and GAMG's): PETSc's default parallel PtAP adds the contributions of
+  // other ranks in the order their messages arrive, so that with more than one neighbour per rank (a 2 x 2
+  // split and up) two runs of a case differ in the last bits, and a restart could not be bitwise. The
+  // all-at-once algorithm sums in a fixed order (measured bitwise run to run at 4 and 6 ranks). An
+  // -matptap_via of the user's wins; querying it marks it used, so it is never reported as left over. (One
+  // rank has no such choice: the serial product knows no allatonce.)
+  int size = 1;
+  MPI_Comm_size(g.comm(), &size);
+  PetscBool set = PETSC_FALSE;
+  CFD_PETSC(PetscOptionsHasName(nullptr, nullptr, "-matptap_via", &set));
+  if (size > 1 && !set) {
+    CFD_PETSC(PetscOptionsSetValue(nullptr, "-matptap_via", "allatonce"));
+    char via[64];
+    CFD_PETSC(PetscOptionsGetString(nullptr, nullptr, "-matptap_via", via, sizeof via, &set));
+  }
   CFD_PETSC(KSPSetFromOptions(ksp_));
 }
 
