@@ -28,8 +28,6 @@ import h5py
 import numpy as np
 
 ROUNDOFF = 2e-12
-mpiexec, cfddem, case = sys.argv[1:4]
-base = open(case).read()
 
 
 def variant(name, end):
@@ -109,50 +107,58 @@ def series_ok(out):
         sys.exit(f"{out}: temporary files left")
 
 
-# --- same rank count: bitwise ---
-full, full_dir = variant("full", 0.02)
-run(2, full)
-first, stop_dir = variant("stopped", 0.01)
-run(2, first)
-second = re.sub(r"end: [0-9.e-]+,", "end: 0.02,", open(first).read(), count=1)
-open("stopped_continued.yaml", "w").write(second)
-log = run(2, "stopped_continued.yaml", "--restart", f"{stop_dir}/checkpoint.h5")
-if "in 100 steps" not in log:
-    sys.exit("the continued run did not take the 100 steps from 0.01 to 0.02 s:\n" + log)
-series_ok(stop_dir)
-for fn in ("monitors.csv", "profile_T_z.csv", "bubbles.csv", "fields.xdmf", "particles.xdmf"):
-    if open(os.path.join(full_dir, fn), "rb").read() != open(os.path.join(stop_dir, fn), "rb").read():
-        sys.exit(f"{stop_dir}/{fn} differs from the uninterrupted run's")
-snaps = sorted(os.path.basename(f) for f in glob.glob(os.path.join(full_dir, "fields_*.h5")))
-if snaps != sorted(os.path.basename(f) for f in glob.glob(os.path.join(stop_dir, "fields_*.h5"))):
-    sys.exit("the snapshots written differ")
-for s in snaps:
-    compare(os.path.join(full_dir, s), os.path.join(stop_dir, s), 0)
-compare(f"{full_dir}/checkpoint.h5", f"{stop_dir}/checkpoint.h5", 0, skip=("run/case.resolved", "run/case.file"))
-rows = len(open(os.path.join(full_dir, "monitors.csv")).read().splitlines()) - 1
-print(f"stopped at 0.01 s and continued to 0.02 s at 2 ranks: bitwise equal to the uninterrupted run "
-      f"({len(snaps)} snapshots, {rows} monitor rows, bubbles, profile, XDMF, final checkpoint)")
+def main():
+    global mpiexec, cfddem, base
+    mpiexec, cfddem, case = sys.argv[1:4]
+    base = open(case).read()
+    # --- same rank count: bitwise ---
+    full, full_dir = variant("full", 0.02)
+    run(2, full)
+    first, stop_dir = variant("stopped", 0.01)
+    run(2, first)
+    second = re.sub(r"end: [0-9.e-]+,", "end: 0.02,", open(first).read(), count=1)
+    open("stopped_continued.yaml", "w").write(second)
+    log = run(2, "stopped_continued.yaml", "--restart", f"{stop_dir}/checkpoint.h5")
+    if "in 100 steps" not in log:
+        sys.exit("the continued run did not take the 100 steps from 0.01 to 0.02 s:\n" + log)
+    series_ok(stop_dir)
+    for fn in ("monitors.csv", "profile_T_z.csv", "bubbles.csv", "fields.xdmf", "particles.xdmf"):
+        if open(os.path.join(full_dir, fn), "rb").read() != open(os.path.join(stop_dir, fn), "rb").read():
+            sys.exit(f"{stop_dir}/{fn} differs from the uninterrupted run's")
+    snaps = sorted(os.path.basename(f) for f in glob.glob(os.path.join(full_dir, "fields_*.h5")))
+    if snaps != sorted(os.path.basename(f) for f in glob.glob(os.path.join(stop_dir, "fields_*.h5"))):
+        sys.exit("the snapshots written differ")
+    for s in snaps:
+        compare(os.path.join(full_dir, s), os.path.join(stop_dir, s), 0)
+    compare(f"{full_dir}/checkpoint.h5", f"{stop_dir}/checkpoint.h5", 0, skip=("run/case.resolved", "run/case.file"))
+    rows = len(open(os.path.join(full_dir, "monitors.csv")).read().splitlines()) - 1
+    print(f"stopped at 0.01 s and continued to 0.02 s at 2 ranks: bitwise equal to the uninterrupted run "
+          f"({len(snaps)} snapshots, {rows} monitor rows, bubbles, profile, XDMF, final checkpoint)")
 
-# --- another rank count: round-off over the first flow steps ---
-for a, b in ((1, 2), (2, 4), (4, 1)):
-    ref, ref_dir = variant(f"ref_np{a}", 0.0105)
-    run(a, ref)
-    stop, sdir = variant(f"stop_np{a}", 0.01)
-    run(a, stop)
-    shutil.rmtree(f"{sdir}_at_stop", ignore_errors=True)
-    shutil.copytree(sdir, f"{sdir}_at_stop")
-    cont = re.sub(r"end: [0-9.e-]+,", "end: 0.0105,", open(stop).read(), count=1)
-    open(f"cont_np{a}_np{b}.yaml", "w").write(cont)
-    run(b, f"cont_np{a}_np{b}.yaml", "--restart", f"{sdir}/checkpoint.h5")
-    series_ok(sdir)
-    if a == 4:  # and at the same count, a 2 x 2 split: bitwise
-        open("cont_np4_np4.yaml", "w").write(cont.replace("directory: stop_np4", "directory: same_np4"))
-        shutil.rmtree("same_np4", ignore_errors=True)
-        shutil.copytree(f"{sdir}_at_stop", "same_np4")
-        run(4, "cont_np4_np4.yaml", "--restart", "same_np4/checkpoint.h5")
-        compare(f"{ref_dir}/checkpoint.h5", "same_np4/checkpoint.h5", 0, skip=("run/case.resolved", "run/case.file"))
-        print("written at 4 ranks (2 x 2), continued at 4 for 5 flow steps: bitwise")
-    worst = compare(f"{ref_dir}/checkpoint.h5", f"{sdir}/checkpoint.h5", ROUNDOFF,
-                    skip=("run/case.resolved", "run/case.file"))
-    print(f"written at {a} rank(s), continued at {b} for 5 flow steps: largest relative difference {worst:.2e} "
-          f"(limit {ROUNDOFF:g})")
+    # --- another rank count: round-off over the first flow steps ---
+    for a, b in ((1, 2), (2, 4), (4, 1)):
+        ref, ref_dir = variant(f"ref_np{a}", 0.0105)
+        run(a, ref)
+        stop, sdir = variant(f"stop_np{a}", 0.01)
+        run(a, stop)
+        shutil.rmtree(f"{sdir}_at_stop", ignore_errors=True)
+        shutil.copytree(sdir, f"{sdir}_at_stop")
+        cont = re.sub(r"end: [0-9.e-]+,", "end: 0.0105,", open(stop).read(), count=1)
+        open(f"cont_np{a}_np{b}.yaml", "w").write(cont)
+        run(b, f"cont_np{a}_np{b}.yaml", "--restart", f"{sdir}/checkpoint.h5")
+        series_ok(sdir)
+        if a == 4:  # and at the same count, a 2 x 2 split: bitwise
+            open("cont_np4_np4.yaml", "w").write(cont.replace("directory: stop_np4", "directory: same_np4"))
+            shutil.rmtree("same_np4", ignore_errors=True)
+            shutil.copytree(f"{sdir}_at_stop", "same_np4")
+            run(4, "cont_np4_np4.yaml", "--restart", "same_np4/checkpoint.h5")
+            compare(f"{ref_dir}/checkpoint.h5", "same_np4/checkpoint.h5", 0, skip=("run/case.resolved", "run/case.file"))
+            print("written at 4 ranks (2 x 2), continued at 4 for 5 flow steps: bitwise")
+        worst = compare(f"{ref_dir}/checkpoint.h5", f"{sdir}/checkpoint.h5", ROUNDOFF,
+                        skip=("run/case.resolved", "run/case.file"))
+        print(f"written at {a} rank(s), continued at {b} for 5 flow steps: largest relative difference {worst:.2e} "
+              f"(limit {ROUNDOFF:g})")
+
+
+if __name__ == "__main__":
+    main()

@@ -34,7 +34,8 @@ const char* kUsage =
     "fields_*.h5 + fields.xdmf (ParaView), monitors.csv; see docs/output.md.\n"
     "\n"
     "Exit status: 0 done; 1 the case or a file it names is wrong (message names file, key, what is allowed);\n"
-    "2 an internal error on one rank (all ranks are stopped); 3 the run broke down (NaN, negative density, ...).\n";
+    "2 an internal error on one rank (all ranks are stopped); 3 the run broke down (NaN, negative density, ...);\n"
+    "4 stopped by SIGTERM or SIGUSR1 (SLURM's --signal) after writing output.directory/checkpoint.h5.\n";
 
 // Rank 0 reads the file; every rank parses the same text, so every rank raises the same InputError.
 std::string read_text(MPI_Comm comm, const std::string& path) {
@@ -178,7 +179,8 @@ int main(int argc, char** argv) {
       if (rank == 0) std::cout << config::resolved_text(cfg) << what;
     } else {
       Simulation sim(PETSC_COMM_WORLD, cfg, RunOptions{true, true, restart});
-      sim.run();
+      install_stop_handlers();
+      if (sim.run().stop_signal) code = kExitStoppedBySignal;
     }
   } catch (const InputError& e) {  // raised collectively
     if (rank == 0) std::cerr << "cfddem: error: " << e.what() << "\n";

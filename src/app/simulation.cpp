@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstddef>
 
 #include "cfddem/core/log.hpp"
@@ -12,6 +13,11 @@
 namespace cfddem::app {
 
 namespace {
+
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void on_stop_signal(int sig) {
+  if (g_stop_signal == 0) g_stop_signal = sig;
+}
 
 // The DEM's parameters from the case: k_n from the collision time if asked, walls inheriting the
 // particle-particle coefficients, outlet faces open.
@@ -102,6 +108,11 @@ std::vector<particles::Id> insert_groups(const config::CaseConfig& cfg, const co
 
 }  // namespace
 
+void install_stop_handlers() {
+  std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGUSR1, on_stop_signal);
+}
+
 Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions opt)
     : comm_(comm), cfg_(cfg), opt_(opt) {
   try {
@@ -114,7 +125,17 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
   gas_->initialize();
   const bool restart = !opt_.restart.empty();
   RunState saved;
-  if (restart) saved = io::read_checkpoint_state(comm, opt_.restart, "--restart", *gas_);
+  if (restart) {
+    saved = io::read_checkpoint_state(comm, opt_.restart, "--restart", *gas_);
+    const std::string changed = config::restart_changes(saved.text("case.resolved"), cfg_);
+    if (!changed.empty()) {
+      std::string allowed;
+      for (const auto& k : config::kRestartMayChange) allowed += (allowed.empty() ? "" : ", ") + k + (k.back() == '.' ? "*" : "");
+      throw InputError(cfg_.file + ": --restart '" + opt_.restart + "': the case differs from the one that wrote the "
+                       "checkpoint in keys that change the physics or the grid:\n" + changed +
+                       "  (a restart may change only: " + allowed + ")");
+    }
+  }
   if (cfg_.particles.any()) {
     dec_ = std::make_unique<comm::Decomposition>(comm, grid_->rank_cuts());
     dem_ = std::make_unique<dem::DemSolver>(*dec_, dem_params(cfg_));
@@ -158,6 +179,7 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
     if (coupler_) coupler_->load(saved);
   } else {
     next_out_ = cfg_.output.interval > 0 ? cfg_.output.interval : 1e300;
+    next_ckpt_ = cfg_.output.checkpoint_interval > 0 ? cfg_.output.checkpoint_interval : 1e300;
   }
   if (dem_ && !cfg_.particles.frozen) {
     const Real tc = dem_->collision_time();
@@ -186,6 +208,7 @@ RunState Simulation::state() const {
   s.put("run.next_output", next_out_);
   s.put("run.next_monitor", next_mon_);
   s.put("run.next_bubbles", next_bub_);
+  s.put("run.next_checkpoint", next_ckpt_);
   s.put_text("case.resolved", config::resolved_text(cfg_));
   s.put_text("case.file", cfg_.file);
   if (coupler_) coupler_->save(s);
@@ -202,6 +225,7 @@ void Simulation::restore(const RunState& s) {
   next_out_ = s.get("run.next_output");
   next_mon_ = s.get("run.next_monitor");
   next_bub_ = s.get("run.next_bubbles");
+  next_ckpt_ = s.get("run.next_checkpoint");
   checkpoint_step_ = step_;
 }
 
@@ -279,7 +303,10 @@ RunSummary Simulation::run(Real t_stop) {
     return sum;
   }
   if (snap_ && step_ == 0) snap_->write(t_, step_);
-  double last_progress = w0;
+  double last_progress = w0, last_checkpoint_wall = w0;
+  const Real t_begin = t_;  // 0, or the restart's time
+  int rank = 0;
+  MPI_Comm_rank(comm_, &rank);
   const char* last_limit = "";
   long long last_nsub = 0;
   Real& dt = dt_;
@@ -342,18 +369,45 @@ RunSummary Simulation::run(Real t_stop) {
     ++sum.steps;
     sum.ksp_its += info.ksp_its;
     sum.max_mass_residual = std::max(sum.max_mass_residual, info.mass_residual);
+    bool checkpoint_due = false;
     if (snap_ && t_ >= next_out_ - eps_t) {
       snap_->write(t_, step_);
       next_out_ += out_dt;
-      write_checkpoint();
+      checkpoint_due = cfg_.output.checkpoint_interval <= 0;
+    }
+    if (t_ >= next_ckpt_ - eps_t) {
+      checkpoint_due = true;
+      while (next_ckpt_ <= t_ + eps_t) next_ckpt_ += cfg_.output.checkpoint_interval;
     }
     const double now = wall_time();
-    // Rank 0's clock decides, so that the collective particle statistics are called on every rank or none.
-    int show = opt_.progress && (now - last_progress >= cfg_.output.progress_seconds || t_ >= t_end - eps_t);
-    if (dem_) CFD_MPI(MPI_Bcast(&show, 1, MPI_INT, 0, comm_));
+    // Rank 0's clock decides (progress line, wall-time checkpoint) and any rank's signal, so that the
+    // collective work that follows runs on every rank or none.
+    enum { kShow = 1, kWallCheckpoint = 2, kSignal = 4 };
+    int flags = 0;
+    if (rank == 0 && opt_.progress && (now - last_progress >= cfg_.output.progress_seconds || t_ >= t_end - eps_t))
+      flags |= kShow;
+    if (rank == 0 && cfg_.output.checkpoint_wall_seconds > 0 && now - last_checkpoint_wall >= cfg_.output.checkpoint_wall_seconds)
+      flags |= kWallCheckpoint;
+    if (g_stop_signal) flags |= kSignal;
+    CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &flags, 1, MPI_INT, MPI_BOR, comm_));
+    if (snap_ && (checkpoint_due || (flags & (kWallCheckpoint | kSignal)))) {
+      write_checkpoint();
+      last_checkpoint_wall = wall_time();
+    }
+    if (flags & kSignal) {
+      int sig = g_stop_signal;
+      CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &sig, 1, MPI_INT, MPI_MAX, comm_));
+      sum.stop_signal = sig;
+      if (opt_.progress)
+        log0(comm_, format("stopped by %s at t = %.6e s, step %d: checkpoint %s/checkpoint.h5 written; continue "
+                           "with --restart %s/checkpoint.h5\n", sig == SIGTERM ? "SIGTERM" : sig == SIGUSR1 ? "SIGUSR1" : "a signal",
+                           t_, static_cast<int>(step_), cfg_.output.directory.c_str(), cfg_.output.directory.c_str()));
+      break;
+    }
+    const int show = flags & kShow;
     if (show) {
       const double el = now - w0;
-      const double frac = t_ / t_end;
+      const double frac = (t_ - t_begin) / (t_end - t_begin);
       std::string dem_part;
       if (dem_) {
         const auto st = dem_->stats();
@@ -367,10 +421,13 @@ RunSummary Simulation::run(Real t_stop) {
   }
   // The end: a last monitor row whatever the interval, a snapshot when there is no interval, and a
   // checkpoint unless the last output just wrote one (a restart then repeats the rows at the end time).
-  if (mon_ && t_ < next_mon_ - eps_t) mon_->record(t_, step_, dt);
-  record_monitors();
-  if (snap_ && out_dt <= 0) snap_->write(t_, step_);
-  if (snap_ && checkpoint_step_ != step_) write_checkpoint();
+  // A run stopped by a signal has not ended: its checkpoint is all it leaves.
+  if (!sum.stop_signal) {
+    if (mon_ && t_ < next_mon_ - eps_t) mon_->record(t_, step_, dt);
+    record_monitors();
+    if (snap_ && out_dt <= 0) snap_->write(t_, step_);
+    if (snap_ && checkpoint_step_ != step_) write_checkpoint();
+  }
   sum.t = t_;
   sum.wall_seconds = wall_time() - w0;
   if (dem_) {

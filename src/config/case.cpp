@@ -3,8 +3,11 @@
 
 #include "cfddem/core/log.hpp"
 
+#include <yaml-cpp/yaml.h>
+
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 namespace cfddem::config {
@@ -177,6 +180,10 @@ void declare(Section& s, CaseConfig& cfg) {
   out.real("interval", cfg.output.interval).def(0).ge(0).unit("s").help("snapshot interval; 0: initial and final state only");
   out.real("monitor_interval", cfg.output.monitor_interval).def(0).ge(0).unit("s").help("monitor CSV interval; 0: every step");
   out.real("progress_seconds", cfg.output.progress_seconds).def(5).ge(0).unit("s").help("wall time between progress lines");
+  out.real("checkpoint_interval", cfg.output.checkpoint_interval).def(0).ge(0).unit("s")
+      .help("simulated time between checkpoints (output.directory/checkpoint.h5, for --restart); 0: with every snapshot");
+  out.real("checkpoint_wall_seconds", cfg.output.checkpoint_wall_seconds).def(0).ge(0).unit("s")
+      .help("wall time between checkpoints as well, so a run killed by a time limit loses at most this much; 0: none");
   out.list<PlaneDrop>("pressure_drops", cfg.output.pressure_drops, [](Section& p, PlaneDrop& d) {
     p.text("name", d.name).required().help("column name in monitors.csv");
     p.integer("axis", d.axis).def(2).ge(0).le(2).help("axis normal to the planes (0 x, 1 y, 2 z)");
@@ -331,6 +338,53 @@ std::string resolved_text(CaseConfig cfg) {
   os << "# " << cfg.file << ", fully resolved (defaults filled in, SI units)\n";
   s.print(os, 0);
   return os.str();
+}
+
+const std::vector<std::string> kRestartMayChange = {"title", "time.end", "grid.ranks", "solver.pressure_rtol",
+                                                    "solver.pressure_atol", "solver.mass_tol", "solver.max_outer",
+                                                    "output.", "petsc"};
+
+namespace {
+// Every scalar of a YAML tree by its key path (a.b, a.list[2].c); an empty map or list is a value itself.
+void flatten(const YAML::Node& n, const std::string& key, std::map<std::string, std::string>& out) {
+  if (n.IsMap() && n.size() > 0) {
+    for (const auto& kv : n) flatten(kv.second, key.empty() ? kv.first.as<std::string>() : key + "." + kv.first.as<std::string>(), out);
+  } else if (n.IsSequence() && n.size() > 0 && !n[0].IsScalar()) {
+    for (size_t i = 0; i < n.size(); ++i) flatten(n[i], key + "[" + std::to_string(i) + "]", out);
+  } else {
+    YAML::Emitter e;
+    e << YAML::Flow << n;
+    out[key] = e.c_str();
+  }
+}
+bool may_change(const std::string& key) {
+  for (const auto& k : kRestartMayChange)
+    if (key == k || (k.back() == '.' && key.rfind(k, 0) == 0) || key.rfind(k + ".", 0) == 0 || key.rfind(k + "[", 0) == 0)
+      return true;
+  return false;
+}
+}  // namespace
+
+std::string restart_changes(const std::string& saved_resolved, const CaseConfig& cfg) {
+  std::map<std::string, std::string> a, b;
+  try {
+    flatten(YAML::Load(saved_resolved), "", a);
+  } catch (const YAML::Exception& e) {
+    return std::string("  (the checkpoint's case cannot be read: ") + e.what() + ")\n";
+  }
+  flatten(YAML::Load(resolved_text(cfg)), "", b);
+  std::string out;
+  auto add = [&](const std::string& key, const std::string& was, const std::string& is) {
+    if (!may_change(key)) out += "  " + key + ": " + was + " in the checkpoint, " + is + " in " + cfg.file + "\n";
+  };
+  for (const auto& [k, v] : a) {
+    auto it = b.find(k);
+    if (it == b.end()) add(k, v, "absent");
+    else if (it->second != v) add(k, v, it->second);
+  }
+  for (const auto& [k, v] : b)
+    if (!a.count(k)) add(k, "absent", v);
+  return out;
 }
 
 std::string schema_markdown() {

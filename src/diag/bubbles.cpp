@@ -82,7 +82,7 @@ BubbleMonitor::BubbleMonitor(gas::GasSolver& gas, const config::CaseConfig& cfg,
                                                           : cfg.initial.temperature),
       path_(cfg.output.directory + "/bubbles.csv") {
   if (!gas.energy()) throw InputError(cfg.file + ": output.bubbles needs the energy equation (gas.energy: true)");
-  if (resume) {
+  if (resume && resume->has("budget.flows")) {  // (bubbles added on restart start their budget there)
     const auto& f = resume->array("budget.flows", 5);
     sum_ = gas::BoundaryFlows{f[0], f[1], f[2], f[3], f[4]};
     first_ = resume->get("budget.first") != 0;

@@ -24,7 +24,15 @@ struct RunSummary {
   // the particles, DEM sub-steps (of which: halo updates between rebuilds, and rebuilds with migration).
   double deposit_seconds = 0, gas_seconds = 0, exchange_seconds = 0, dem_seconds = 0, halo_seconds = 0,
          rebuild_seconds = 0;
+  int stop_signal = 0;  // the signal that stopped the run after its checkpoint (install_stop_handlers), or 0
 };
+
+// Exit status of a run stopped by SIGTERM or SIGUSR1 after writing its checkpoint (docs/output.md).
+inline constexpr int kExitStoppedBySignal = 4;
+// SIGTERM and SIGUSR1 (what SLURM's --signal sends before a time limit) then ask the run to stop: at the
+// end of the flow step under way every rank writes the checkpoint and Simulation::run returns with
+// RunSummary::stop_signal set. Without this call the signals keep their default action.
+void install_stop_handlers();
 
 struct RunOptions {
   bool write_output = true;  // snapshots, monitors
@@ -66,6 +74,7 @@ class Simulation {
   Int step_ = 0;
   Real dt_ = 0;                // the last flow step [s]
   Real next_out_ = 1e300, next_mon_ = 0, next_bub_ = 0;  // next snapshot, monitor and bubbles times [s]
+  Real next_ckpt_ = 1e300;     // next checkpoint time [s] (output.checkpoint_interval)
   Int checkpoint_step_ = -1;   // step of the last checkpoint
   RunState state() const;      // the run's small state for a checkpoint (rank 0 holds the series' lengths)
   void restore(const RunState& s);

@@ -146,6 +146,8 @@ struct OutputConfig {
   Real interval = 0;          // snapshot interval [s]; 0: only the final state
   Real monitor_interval = 0;  // monitor CSV interval [s]; 0: every step
   Real progress_seconds = 5;  // wall seconds between progress lines [s]
+  Real checkpoint_interval = 0;      // simulated time between checkpoints [s]; 0: with every snapshot
+  Real checkpoint_wall_seconds = 0;  // wall time between checkpoints [s]; 0: none on the clock
   std::vector<PlaneDrop> pressure_drops;
   std::vector<Profile> profiles;
   BubblesConfig bubbles;
@@ -229,6 +231,11 @@ CaseConfig parse_case(const std::string& text, const std::string& file);
 CaseConfig read_case(const std::string& path);
 // The fully resolved case as YAML with units.
 std::string resolved_text(CaseConfig cfg);
+// What a restart may change (docs/output.md): keys equal to one of these or below one ending in '.'.
+extern const std::vector<std::string> kRestartMayChange;
+// The keys whose values differ between a resolved case (the checkpoint's) and cfg's, except those a restart
+// may change: one line each, "  key: checkpoint's value, this case's value". Empty when none.
+std::string restart_changes(const std::string& saved_resolved, const CaseConfig& cfg);
 // The case-format reference (Markdown).
 std::string schema_markdown();
 

@@ -1,0 +1,99 @@
+#!/usr/bin/python3
+"""Checkpoints that survive a kill (docs/output.md): the restart test's case (tests/data/restart_jet.yaml) with
+a checkpoint every 1 ms of simulated time is killed with SIGKILL (every process of the job at once, as a node
+failure does) again and again, at random moments and while a checkpoint is being written, and each time
+continued with --restart from whatever checkpoint.h5 is there. The chain must reach the uninterrupted run's
+end state bitwise: the final checkpoint (gas, particles by id, the run's state), every snapshot, the CSV
+series and the XDMF files. Random moments come from a fixed seed.
+
+  check_kill_restart.py MPIEXEC CFDDEM CASE [KILLS]
+"""
+import glob
+import os
+import random
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from check_restart import compare, series_ok  # noqa: E402
+
+mpiexec, cfddem, case = sys.argv[1:4]
+kills = int(sys.argv[4]) if len(sys.argv) > 4 else 6
+rng = random.Random(20261216)
+base = open(case).read().replace("  interval: 0.005\n", "  interval: 0.005\n  checkpoint_interval: 0.001\n")
+
+
+def write_case(name):
+    open(f"{name}.yaml", "w").write(re.sub(r"directory: \S+", f"directory: {name}", base))
+    shutil.rmtree(name, ignore_errors=True)
+    return f"{name}.yaml"
+
+
+def start(fn, out):
+    extra = ["--restart", f"{out}/checkpoint.h5"] if os.path.exists(f"{out}/checkpoint.h5") else []
+    return subprocess.Popen([mpiexec, "-np", "2", "--oversubscribe", cfddem, fn, *extra], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True), bool(extra)
+
+
+ref = write_case("uninterrupted")
+t0 = time.time()
+p, _ = start(ref, "uninterrupted")
+out = p.communicate()[0]
+if p.returncode != 0:
+    sys.exit(f"the uninterrupted run failed ({p.returncode}):\n{out}")
+wall = time.time() - t0
+
+chain = write_case("killed")
+during_write = 0
+def stamp(fn):
+    try:
+        st = os.stat(fn)
+        return (st.st_ino, st.st_mtime_ns)
+    except FileNotFoundError:
+        return None
+
+
+for k in range(kills):
+    before = stamp("killed/checkpoint.h5")
+    p, restarted = start(chain, "killed")
+    mode = "write" if k % 2 else "random"
+    # Each run is let write one new checkpoint first, so that the chain moves on; then it is killed after a
+    # random delay, or a moment after the next checkpoint write has begun.
+    while p.poll() is None and stamp("killed/checkpoint.h5") == before:
+        time.sleep(0.0005)
+    if mode == "random":
+        time.sleep(rng.uniform(0, 0.25) * wall)
+    else:
+        while p.poll() is None and not os.path.exists("killed/checkpoint.h5.tmp"):
+            time.sleep(0.0002)
+        time.sleep(rng.uniform(0, 0.003))
+    writing = os.path.exists("killed/checkpoint.h5.tmp")
+    if p.poll() is not None:
+        sys.exit(f"run {k} ended ({p.returncode}) before it was killed; the case is too short for the test:\n"
+                 + p.communicate()[0])
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
+    during_write += writing
+    have = os.path.exists("killed/checkpoint.h5")
+    print(f"kill {k + 1} ({mode}{', during a checkpoint write' if writing else ''}) of a run "
+          f"{'restarted' if restarted else 'started afresh'}; checkpoint.h5 {'there' if have else 'not yet written'}")
+if during_write == 0:
+    sys.exit("no kill came during a checkpoint write")
+p, restarted = start(chain, "killed")
+out = p.communicate()[0]
+if p.returncode != 0 or not restarted:
+    sys.exit(f"the last restart failed ({p.returncode}):\n{out}")
+series_ok("killed")
+for fn in ("monitors.csv", "profile_T_z.csv", "bubbles.csv", "fields.xdmf", "particles.xdmf"):
+    if open(f"uninterrupted/{fn}", "rb").read() != open(f"killed/{fn}", "rb").read():
+        sys.exit(f"killed/{fn} differs from the uninterrupted run's")
+snaps = sorted(os.path.basename(f) for f in glob.glob("uninterrupted/fields_*.h5"))
+for s in snaps:
+    compare(f"uninterrupted/{s}", f"killed/{s}", 0)
+compare("uninterrupted/checkpoint.h5", "killed/checkpoint.h5", 0, skip=("run/case.resolved", "run/case.file"))
+print(f"{kills} kills ({during_write} during a checkpoint write), then the last restart ran to the end: bitwise equal "
+      f"to the uninterrupted run ({len(snaps)} snapshots, CSV series, XDMF, final checkpoint)")
