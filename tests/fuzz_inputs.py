@@ -1,12 +1,14 @@
 #!/usr/bin/python3
 """Fuzz cfddem's input handling with a fixed seed: random mutations of the case files in cases/ and
 tests/data (keys, types, values, YAML syntax, truncation) and random corruptions of a particle file
-(truncation, flipped bytes, datasets removed, resized or retyped), each run through `cfddem --check`,
-which sets the run up without stepping (some at 2 ranks).
+(truncation, flipped bytes, datasets removed, resized or retyped) and of a checkpoint given to --restart
+(any dataset of /gas, /particles or /run, the root attributes), each run through `cfddem --check`, which
+sets the run up without stepping (some at 2 ranks).
 
 Every run must end cleanly: exit 0 (the mutation left a valid input) or exit 1 with one "cfddem: error:" line
 naming the file (and the key, line or dataset); never a signal, an abort (exit 2), a PETSc traceback or a
-hang (20 s). Before the random part, each particle-file defect the docs list is checked for its message.
+hang (20 s). Before the random part, each particle-file and checkpoint defect the docs list is checked for
+its message.
 
   fuzz_inputs.py MPIEXEC CFDDEM SOURCE_DIR [--runs N] [--seed S]
 """
@@ -78,9 +80,9 @@ def run(argv, timeout=20):
         retries += 1
 
 
-def cfddem(case, ranks):
+def cfddem(case, ranks, restart=None):
     pre = [args.mpiexec, "-np", str(ranks), "--oversubscribe"] if ranks > 1 else []
-    return run(pre + [args.cfddem, "--check", case])
+    return run(pre + [args.cfddem, "--check", case] + (["--restart", restart] if restart else []))
 
 
 # A checkpoint (with contact history and temperatures) to corrupt.
@@ -158,6 +160,90 @@ for name, change, message in defects:
     code, text = cfddem(case, 2)
     ok = judge(f"particle file, {name}", code, text, must=re.escape(f"{case}: particles.file: '{path}': ") + message)
     print(f"{'ok  ' if ok else 'FAIL'} particle file with {name}: exit {code}")
+
+
+# --- each checkpoint defect of docs/output.md, for --restart, at 2 ranks ---
+def checkpoint_variant(name, change):
+    path = f"restart_{name}.h5"
+    shutil.copy(GOOD, path)
+    with h5py.File(path, "a") as f:
+        change(f)
+    return path
+
+
+def truncate(path, fraction):
+    data = open(GOOD, "rb").read()
+    open(path, "wb").write(data[:int(len(data) * fraction)])
+
+
+def replace(f, name, a):
+    del f[name]
+    f[name] = a
+
+
+checkpoint_defects = [
+    ("gas missing", lambda f: f.__delitem__("gas/p"), r"dataset /gas/p is missing"),
+    ("gas shape", lambda f: replace(f, "gas/T", f["gas/T"][:, :, :-1]),
+     r"dataset /gas/T has shape \(12, 1, 7\) of 3 dimensions; this case's grid needs \(12, 1, 8\)"),
+    ("gas nan", lambda f: replace(f, "gas/p", np.where(np.arange(f["gas/p"].size).reshape(f["gas/p"].shape) == 5,
+                                                        np.nan, f["gas/p"][...])), r"dataset /gas/p holds nan"),
+    ("version", lambda f: f.attrs.__setitem__("format_version", 2.0), r"checkpoint format version 2; this cfddem"),
+    ("run entry", lambda f: f.__delitem__("run/run.time"), r"the checkpoint has no entry /run/run.time"),
+    ("run group", lambda f: f.__delitem__("run"), r"group /run is missing"),
+    ("particles", lambda f: f.__delitem__("particles/gas_force") if "particles/gas_force" in f else f.__delitem__("particles/velocity"),
+     r"dataset /particles/\w+ is missing"),
+]
+for name, change, message in checkpoint_defects:
+    path = checkpoint_variant(name.replace(" ", "_"), change)
+    code, text = cfddem("bed.yaml", 2, path)
+    ok = judge(f"checkpoint, {name}", code, text, must=re.escape(f"--restart: '{path}': ") + message)
+    print(f"{'ok  ' if ok else 'FAIL'} checkpoint with {name}: exit {code}")
+truncate("restart_truncated.h5", 0.5)
+for name, path, message in [("truncated", "restart_truncated.h5", r"not an HDF5 file|cannot be opened as HDF5|cannot be read"),
+                            ("snapshot", "bed/fields_000000.h5", r"holds particles only"),
+                            ("case", "bed.yaml", r"not an HDF5 file")]:
+    code, text = cfddem("bed.yaml", 2, path)
+    ok = judge(f"checkpoint, {name}", code, text, must=re.escape(f"--restart: '{path}': ") + message)
+    print(f"{'ok  ' if ok else 'FAIL'} checkpoint that is a {name} file: exit {code}")
+with open("bed_changed.yaml", "w") as f:
+    f.write(BED.replace("k_n: 1000", "k_n: 2000"))
+code, text = cfddem("bed_changed.yaml", 2, GOOD)
+ok = judge("checkpoint of another case", code, text, must=r"particles\.contact\.k_n: 1000 in the checkpoint, 2000 in bed_changed\.yaml")
+print(f"{'ok  ' if ok else 'FAIL'} restart with a changed contact law: exit {code}")
+
+
+def corrupt_checkpoint(path):
+    """A random corruption anywhere in a checkpoint: bytes, a dataset of any group, an attribute."""
+    if rng.random() < 0.3:
+        return corrupt_file(path)
+    shutil.copy(GOOD, path)
+    with h5py.File(path, "a") as f:
+        names = []
+        f.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) else None)
+        name = rng.choice(names)
+        kind = rng.choice(["remove", "resize", "retype", "nan", "root attribute"])
+        if kind == "remove":
+            del f[name]
+        elif kind == "resize":
+            a = f[name][()]
+            a = np.atleast_1d(a) if not isinstance(a, bytes) else np.array([1.0])
+            replace(f, name, np.concatenate([a, a[:1]]) if rng.random() < 0.5 else a[:max(0, a.shape[0] - 1)])
+        elif kind == "retype":
+            a = f[name][()]
+            replace(f, name, np.array(a).astype(np.int32) if not isinstance(a, bytes) and rng.random() < 0.5 else b"x")
+        elif kind == "nan":
+            a = f[name][()]
+            if isinstance(a, bytes):
+                replace(f, name, b"garbage: [")
+            else:
+                a = np.array(a, dtype=float)
+                a.reshape(-1)[rng.randrange(a.size)] = rng.choice([np.nan, np.inf, -1e300])
+                replace(f, name, a)
+        else:
+            attr = rng.choice(["format", "format_version", "time", "step"])
+            f.attrs[attr] = rng.choice([b"cfddem checkpoint", b"x", -1.0, 1.0, 2.0, float("nan")])
+            name = attr
+    return f"{kind} {name}"
 
 
 # --- random mutations ---
@@ -242,12 +328,17 @@ def corrupt_file(path):
 jobs = []
 for k in range(args.runs):
     ranks = 2 if k % 8 == 0 else 1
-    if k % 4 == 3:
+    restart = None
+    if k % 8 == 3:
         path = f"fuzz_{k}.h5"
         kind = "particle file: " + corrupt_file(path)
         case = f"fuzz_{k}.yaml"
         with open(case, "w") as f:
             f.write(FROM % path)
+    elif k % 8 == 7:
+        restart = f"fuzz_{k}.h5"
+        kind = "checkpoint: " + corrupt_checkpoint(restart)
+        case = "bed.yaml"
     else:
         src = rng.choice(sorted(texts))
         kind, text = mutate_text(texts[src])
@@ -255,11 +346,11 @@ for k in range(args.runs):
         case = f"fuzz_{k}.yaml"
         with open(case, "w") as f:
             f.write(text)
-    jobs.append((k, kind, case, ranks))
+    jobs.append((k, kind, case, ranks, restart))
 
 outcomes = {0: 0, 1: 0}
 with concurrent.futures.ThreadPoolExecutor(max_workers=4) as pool:
-    for (k, kind, case, ranks), (code, text) in zip(jobs, pool.map(lambda j: cfddem(j[2], j[3]), jobs)):
+    for (k, kind, case, ranks, _), (code, text) in zip(jobs, pool.map(lambda j: cfddem(j[2], j[3], j[4]), jobs)):
         if judge(f"run {k} ({kind}, {ranks} rank{'s' if ranks > 1 else ''}, {case})", code, text):
             outcomes[code] += 1
             if code == 1 and case not in text and not re.search(r"fuzz_\d+\.h5", text):

@@ -175,7 +175,7 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
   }
   if (restart) {
     restore(saved);
-    io::read_checkpoint_gas(comm, opt_.restart, *gas_, t_, step_);
+    io::read_checkpoint_gas(comm, opt_.restart, "--restart", *gas_, t_, step_);
     if (coupler_) coupler_->load(saved);
   } else {
     next_out_ = cfg_.output.interval > 0 ? cfg_.output.interval : 1e300;
@@ -220,8 +220,12 @@ RunState Simulation::state() const {
 
 void Simulation::restore(const RunState& s) {
   t_ = s.get("run.time");
-  step_ = static_cast<Int>(s.get("run.step"));
+  const double step = s.get("run.step");
   dt_ = s.get("run.dt");
+  if (!(t_ >= 0 && dt_ >= 0 && step >= 0 && step < 2e9 && step == std::floor(step)))
+    throw InputError(format("%s: '%s': /run/run.time, run.step or run.dt is damaged (%g, %g, %g)", s.key.c_str(),
+                            s.source.c_str(), t_, step, dt_));
+  step_ = static_cast<Int>(step);
   next_out_ = s.get("run.next_output");
   next_mon_ = s.get("run.next_monitor");
   next_bub_ = s.get("run.next_bubbles");

@@ -284,10 +284,12 @@ RunState read_checkpoint_state(MPI_Comm comm, const std::string& path, const std
   CFD_MPI(MPI_Bcast(bytes.data(), static_cast<int>(n), MPI_CHAR, 0, comm));
   if (rank != 0) deserialize(bytes, state);
   state.source = path;
+  state.key = key;
   return state;
 }
 
-void read_checkpoint_gas(MPI_Comm comm, const std::string& path, gas::GasSolver& gas, Real t, Int step) {
+void read_checkpoint_gas(MPI_Comm comm, const std::string& path, const std::string& key, gas::GasSolver& gas, Real t,
+                         Int step) {
   PetscViewer v;
   CFD_PETSC(PetscViewerHDF5Open(comm, path.c_str(), FILE_MODE_READ, &v));
   gas.load(v, t, step);
@@ -305,7 +307,7 @@ void read_checkpoint_gas(MPI_Comm comm, const std::string& path, gas::GasSolver&
     CFD_PETSC(VecGetArrayRead(fld->g, &a));
     for (PetscInt i = 0; i < n && err.empty(); ++i)
       if (!std::isfinite(a[i]) || (positive && a[i] <= 0) || (fraction && (a[i] <= 0 || a[i] > 1)))
-        err = format("'%s': dataset /gas/%s holds %.17g; %s", path.c_str(), name, a[i],
+        err = format("%s: '%s': dataset /gas/%s holds %.17g; %s", key.c_str(), path.c_str(), name, a[i],
                      positive ? "it must be finite and > 0" : fraction ? "a gas fraction is in (0, 1]" : "values must be finite");
     CFD_PETSC(VecRestoreArrayRead(fld->g, &a));
     if (!err.empty()) break;

@@ -56,7 +56,8 @@ void SnapshotWriter::load(const RunState& state) {
   const auto& counts = state.array("output.snapshot_particles");
   counts_.assign(counts.begin(), counts.end());
   if (dem_ && counts_.size() != times_.size())
-    throw InputError("'" + state.source + "': /run/output.snapshot_particles and output.snapshot_times differ in length");
+    throw InputError(state.key + ": '" + state.source + "': /run/output.snapshot_particles and output.snapshot_times "
+                     "differ in length");
   if (!dem_) counts_.clear();
   files_.clear();
   for (size_t s = 0; s < times_.size(); ++s) files_.push_back(snapshot_name(s));

@@ -12,7 +12,8 @@
 namespace cfddem {
 
 struct RunState {
-  std::string source;  // the checkpoint it was read from (for messages)
+  std::string source;  // the checkpoint it was read from, and the option or key that named it (for messages)
+  std::string key = "--restart";
   std::map<std::string, std::vector<double>> values;
   std::map<std::string, std::string> texts;
 
@@ -24,21 +25,21 @@ struct RunState {
   const std::vector<double>& array(const std::string& key) const {
     auto it = values.find(key);
     if (it == values.end())
-      throw InputError("'" + source + "': the checkpoint has no entry /run/" + key +
+      throw InputError(this->key + ": '" + source + "': the checkpoint has no entry /run/" + key +
                        " (written by another version of cfddem, or damaged)");
     return it->second;
   }
   const std::vector<double>& array(const std::string& key, size_t n) const {
     const auto& a = array(key);
     if (a.size() != n)
-      throw InputError("'" + source + "': /run/" + key + " holds " + std::to_string(a.size()) + " values, expected " +
-                       std::to_string(n));
+      throw InputError(this->key + ": '" + source + "': /run/" + key + " holds " + std::to_string(a.size()) +
+                       " values, expected " + std::to_string(n));
     return a;
   }
   double get(const std::string& key) const { return array(key, 1)[0]; }
   const std::string& text(const std::string& key) const {
     auto it = texts.find(key);
-    if (it == texts.end()) throw InputError("'" + source + "': the checkpoint has no text /run/" + key);
+    if (it == texts.end()) throw InputError(this->key + ": '" + source + "': the checkpoint has no text /run/" + key);
     return it->second;
   }
 };

@@ -27,6 +27,7 @@ void write_checkpoint(MPI_Comm comm, const std::string& path, gas::GasSolver& ga
 // the dataset, on every rank alike. key names the option or case key the file came from.
 RunState read_checkpoint_state(MPI_Comm comm, const std::string& path, const std::string& key, gas::GasSolver& gas);
 // Collective: loads the gas fields (after read_checkpoint_state checked them) at time t after step steps.
-void read_checkpoint_gas(MPI_Comm comm, const std::string& path, gas::GasSolver& gas, Real t, Int step);
+void read_checkpoint_gas(MPI_Comm comm, const std::string& path, const std::string& key, gas::GasSolver& gas, Real t,
+                         Int step);
 
 }  // namespace cfddem::io
