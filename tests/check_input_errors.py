@@ -89,7 +89,9 @@ for what, old, new, ranks, code, pattern in CASES:
 # and a PETSc option that nothing used is reported.
 with open("case.yaml", "w") as f:
     f.write(BASE)
-for args, code, pattern in [(["case.yaml", "--restart", "x.h5"], 1, r"unknown option '--restart'"),
+for args, code, pattern in [(["case.yaml", "--restrat", "x.h5"], 1, r"unknown option '--restrat'"),
+                            (["case.yaml", "--restart", "x.h5"], 1, r"--restart: 'x\.h5': the checkpoint does not exist"),
+                            (["case.yaml", "--restart"], 1, r"--restart needs a checkpoint file"),
                             (["case.yaml", "other.yaml"], 1, r"one case file per run"),
                             (["case.yaml", "-ksp_monitr"], 0, r"PETSc option -ksp_monitr was not used")]:
     r = subprocess.run([mpiexec, "-np", "1", cfddem] + args, capture_output=True, text=True, timeout=120)

@@ -189,18 +189,14 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
   // The Galerkin coarse operators (and GAMG's): PETSc's default parallel PtAP adds the contributions of
   // other ranks in the order their messages arrive, so that with more than one neighbour per rank (a 2 x 2
   // split and up) two runs of a case differ in the last bits, and a restart could not be bitwise. The
-  // all-at-once algorithm sums in a fixed order (measured bitwise run to run at 4 and 6 ranks). An
-  // -matptap_via of the user's wins; querying it marks it used, so it is never reported as left over. (One
-  // rank has no such choice: the serial product knows no allatonce.)
+  // all-at-once algorithm sums in a fixed order (measured bitwise run to run at 4 and 6 ranks). PETSc takes
+  // the choice only from its options database, so solve() puts it there while the preconditioner is set
+  // up, unless the user gave -matptap_via (the serial product knows no allatonce: one rank goes without).
   int size = 1;
   MPI_Comm_size(g.comm(), &size);
-  PetscBool set = PETSC_FALSE;
-  CFD_PETSC(PetscOptionsHasName(nullptr, nullptr, "-matptap_via", &set));
-  if (size > 1 && !set) {
-    CFD_PETSC(PetscOptionsSetValue(nullptr, "-matptap_via", "allatonce"));
-    char via[64];
-    CFD_PETSC(PetscOptionsGetString(nullptr, nullptr, "-matptap_via", via, sizeof via, &set));
-  }
+  PetscBool user = PETSC_FALSE;
+  CFD_PETSC(PetscOptionsHasName(nullptr, nullptr, "-matptap_via", &user));
+  ptap_in_order_ = size > 1 && !user;
   CFD_PETSC(KSPSetFromOptions(ksp_));
 }
 
@@ -212,8 +208,27 @@ PressureSolver::~PressureSolver() {
   MatDestroy(&A_);
 }
 
+namespace {
+// An option in PETSc's database for the lifetime of the object (then gone, so never reported unused).
+class ScopedOption {
+ public:
+  ScopedOption(bool on, const char* name, const char* value) : name_(on ? name : nullptr) {
+    if (name_) CFD_PETSC(PetscOptionsSetValue(nullptr, name_, value));
+  }
+  ~ScopedOption() {
+    if (name_) PetscOptionsClearValue(nullptr, name_);
+  }
+  ScopedOption(const ScopedOption&) = delete;
+  ScopedOption& operator=(const ScopedOption&) = delete;
+
+ private:
+  const char* name_;
+};
+}  // namespace
+
 Int PressureSolver::solve(bool reuse_pc) {
   const double t0 = wall_time();
+  const ScopedOption ptap(ptap_in_order_ && !reuse_pc, "-matptap_via", "allatonce");
   CFD_PETSC(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY));
   CFD_PETSC(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY));
   if (nullspace_) CFD_PETSC(MatNullSpaceRemove(nullspace_, b_));

@@ -29,6 +29,7 @@ class PressureSolver {
 
  private:
   const grid::Grid& g_;
+  bool ptap_in_order_ = false;  // set PETSc's all-at-once PtAP while the preconditioner is set up (see .cpp)
   Mat A_ = nullptr;
   Vec b_ = nullptr, x_ = nullptr;
   KSP ksp_ = nullptr;
