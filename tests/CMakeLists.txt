@@ -95,3 +95,9 @@ cfd_test(restart_continues_bitwise
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_restart.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
                  ${_data}/restart_jet.yaml
          PROPERTIES PROCESSORS 2 TIMEOUT 600)
+# Killed with SIGKILL six times (three during a checkpoint write) and restarted each time from the newest
+# complete checkpoint: the chain ends bitwise where the uninterrupted run does.
+cfd_test(restart_after_kills
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_kill_restart.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
+                 ${_data}/restart_jet.yaml
+         PROPERTIES PROCESSORS 2 TIMEOUT 600)

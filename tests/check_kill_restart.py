@@ -18,6 +18,8 @@ import subprocess
 import sys
 import time
 
+import h5py
+
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from check_restart import compare, series_ok  # noqa: E402
 
@@ -78,9 +80,10 @@ for k in range(kills):
     os.killpg(p.pid, signal.SIGKILL)
     p.wait()
     during_write += writing
-    have = os.path.exists("killed/checkpoint.h5")
+    with h5py.File("killed/checkpoint.h5", "r") as f:  # there: each run wrote one before its kill
+        t = float(f.attrs["time"])
     print(f"kill {k + 1} ({mode}{', during a checkpoint write' if writing else ''}) of a run "
-          f"{'restarted' if restarted else 'started afresh'}; checkpoint.h5 {'there' if have else 'not yet written'}")
+          f"{'restarted' if restarted else 'started afresh'}; the newest complete checkpoint is at t = {t:.4f} s")
 if during_write == 0:
     sys.exit("no kill came during a checkpoint write")
 p, restarted = start(chain, "killed")
