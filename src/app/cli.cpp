@@ -75,6 +75,7 @@ void report_unused_options(int rank) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  install_stop_handlers();  // at once, so that an early signal is not fatal; again after PetscInitialize
   MPI_Init(&argc, &argv);
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
@@ -169,6 +170,9 @@ int main(int argc, char** argv) {
     return 1;
   }
   return_freed_memory();
+  // Again after PetscInitialize, whose own handlers take these signals; before the set-up, so that a signal
+  // during it stops the run after its first step.
+  install_stop_handlers();
   int code = 0;
   try {
     if (check) {
@@ -179,7 +183,6 @@ int main(int argc, char** argv) {
       if (rank == 0) std::cout << config::resolved_text(cfg) << what;
     } else {
       Simulation sim(PETSC_COMM_WORLD, cfg, RunOptions{true, true, restart});
-      install_stop_handlers();
       if (sim.run().stop_signal) code = kExitStoppedBySignal;
     }
   } catch (const InputError& e) {  // raised collectively

@@ -136,6 +136,12 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
                        "  (a restart may change only: " + allowed + ")");
     }
   }
+  // A new run may start from another run's full checkpoint (initial.checkpoint): its gas and particles,
+  // with this case's clock at 0.
+  const std::string& from = restart ? opt_.restart : cfg_.initial.checkpoint;
+  const std::string from_key = restart ? std::string("--restart") : cfg_.file + ": initial.checkpoint";
+  RunState origin;
+  if (!restart && !from.empty()) origin = io::read_checkpoint_state(comm, from, from_key, *gas_);
   if (cfg_.particles.any()) {
     dec_ = std::make_unique<comm::Decomposition>(comm, grid_->rank_cuts());
     dem_ = std::make_unique<dem::DemSolver>(*dec_, dem_params(cfg_));
@@ -143,8 +149,9 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
     if (restart) {
       // the checkpoint's particles are the run's particles: neither the groups nor particles.file again
       io::read_particles(comm, opt_.restart, "--restart", *dem_, true);
-    } else if (!cfg_.particles.file.empty()) {
-      io::read_particles(comm, cfg_.particles.file, cfg_.file + ": particles.file", *dem_);
+    } else if (!cfg_.particles.file.empty() || !from.empty()) {
+      io::read_particles(comm, from.empty() ? cfg_.particles.file : from,
+                         from.empty() ? cfg_.file + ": particles.file" : from_key, *dem_);
       // new groups get ids after the file's
       long long top = -1;
       for (size_t i = 0; i < dem_->particles().n_owned(); ++i) top = std::max<long long>(top, dem_->particles().id[i]);
@@ -160,7 +167,7 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
     }
     // Each group is free of overlaps in itself, and a bed from a file has its own (settled) overlaps; but
     // two sources put in the same place would start with overlaps of up to a diameter and explode.
-    const size_t sources = cfg_.particles.groups.size() + (cfg_.particles.file.empty() ? 0 : 1);
+    const size_t sources = cfg_.particles.groups.size() + (cfg_.particles.file.empty() && from.empty() ? 0 : 1);
     if (!restart && !cfg_.particles.frozen && sources > 1) {
       auto source = [&first](particles::Id id) { return std::upper_bound(first.begin(), first.end(), id) - first.begin(); };
       const long long n = dem_->count_overlaps(1e-6, [&](particles::Id a, particles::Id b) { return source(a) != source(b); });
@@ -177,7 +184,12 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
     restore(saved);
     io::read_checkpoint_gas(comm, opt_.restart, "--restart", *gas_, t_, step_);
     if (coupler_) coupler_->load(saved);
-  } else {
+  } else if (!from.empty()) {
+    // the gas and the coupling's state as the other run left them, under this case's conditions at t = 0
+    io::read_checkpoint_gas(comm, from, from_key, *gas_, 0, 0);
+    if (coupler_ && origin.has("coupler.acc_dt")) coupler_->load(origin);
+  }
+  if (!restart) {
     next_out_ = cfg_.output.interval > 0 ? cfg_.output.interval : 1e300;
     next_ckpt_ = cfg_.output.checkpoint_interval > 0 ? cfg_.output.checkpoint_interval : 1e300;
   }

@@ -138,6 +138,10 @@ void declare(Section& s, CaseConfig& cfg) {
     declare_box(r, g.box, "region");
     r.real("temperature", g.temperature).def(-1).unit("K").help("temperature in the region; < 0: keep the initial one");
   }, "boxes (cell centres inside) with their own initial temperature");
+  ini.text("checkpoint", cfg.initial.checkpoint).def("")
+      .help("start from this full checkpoint of another run (output.directory/checkpoint.h5): its gas, its particles with "
+            "their contact history and coupling state; this case's clock starts at 0 with its own boundary conditions, "
+            "and the other initial keys and particles.file are not used. The grid must be the checkpoint's");
 
   s.list<PorousZone>("porous", cfg.porous, [](Section& z, PorousZone& p) {
     declare_box(z, p.box, "zone");
@@ -280,6 +284,9 @@ void declare(Section& s, CaseConfig& cfg) {
   s.string_map("petsc", cfg.petsc, "PETSc options (without the leading '-'), e.g. ksp_monitor: \"\"; the command line wins");
 
   s.check([&cfg](const Checker& c) {
+    cfg.particles.from_checkpoint = !cfg.initial.checkpoint.empty();
+    if (cfg.particles.from_checkpoint && !cfg.particles.file.empty())
+      c.fail("particles.file", "particles.file and initial.checkpoint both give the particles; give one of them");
     if (cfg.particles.any())
       for (int f = 0; f < 6; ++f)
         if (cfg.boundaries.faces[f].kind == FaceKind::Periodic)
@@ -382,8 +389,16 @@ std::string restart_changes(const std::string& saved_resolved, const CaseConfig&
     if (it == b.end()) add(k, v, "absent");
     else if (it->second != v) add(k, v, it->second);
   }
-  for (const auto& [k, v] : b)
-    if (!a.count(k)) add(k, "absent", v);
+  // A key the checkpoint lacks came with a later cfddem: at its default it changes nothing.
+  std::map<std::string, std::string> defaults;
+  CaseConfig plain;
+  plain.file = cfg.file;
+  flatten(YAML::Load(resolved_text(plain)), "", defaults);
+  for (const auto& [k, v] : b) {
+    if (a.count(k)) continue;
+    auto d = defaults.find(k);
+    if (d == defaults.end() || d->second != v) add(k, "absent", v);
+  }
   return out;
 }
 

@@ -64,6 +64,7 @@ struct InitialConfig {
   Real temperature = 300;   // [K]
   Vec3 velocity{0, 0, 0};   // superficial velocity [m/s]
   std::vector<Region> regions;
+  std::string checkpoint;   // start from this full checkpoint (gas and particles) instead, at t = 0
 };
 
 enum class PorousDrag { None, Ergun };
@@ -186,7 +187,8 @@ struct ParticleGroup {
 struct ParticlesConfig {
   std::vector<ParticleGroup> groups;  // none (and no file): no particle phase at all
   std::string file;                   // HDF5 particle file (snapshot or checkpoint) to start from
-  bool any() const { return !groups.empty() || !file.empty(); }
+  bool any() const { return !groups.empty() || !file.empty() || from_checkpoint; }
+  bool from_checkpoint = false;  // initial.checkpoint is given: the particles come from it (set by the parser)
   ContactConfig contact;
   std::array<WallContact, 6> walls;
   bool frozen = false;      // fixed bed: particles stay where they are, no contacts, no integration
