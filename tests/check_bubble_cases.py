@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """Every case in cases/bubble can run: each bed preparation passes `cfddem --check` at 2 ranks (the grid
 split, the inserted particles, cells against particle sizes, the skin, dt against t_c), and each injection
-case passes it starting from a bed its preparation case writes. The preparation is run for a single short
-step here (its first snapshot holds the inserted bed) instead of the minutes to settle it; only time.end and
-output.directory change. Usage: check_bubble_cases.py MPIEXEC CFDDEM CASEDIR
+case passes it starting from the checkpoint its preparation case writes (initial.checkpoint: the grid must
+be the same, the gas and the particles are read and checked). The preparation is run for a single short
+step here instead of the minutes to settle it; only time.end and output.directory change.
+Usage: check_bubble_cases.py MPIEXEC CFDDEM CASEDIR
 """
 import glob
 import os
@@ -29,21 +30,21 @@ for path in sorted(glob.glob(os.path.join(casedir, "bed_*.yaml"))):
     out = run(["--check", path], path)
     print(f"{name}: " + " ".join(line for line in out.splitlines() if line.startswith("# check")))
     case = yaml.safe_load(open(path))
-    case["time"]["end"] = 1e-7  # one step: the snapshot at t = 0 holds the inserted bed
+    case["time"]["end"] = 1e-7  # one step: its checkpoint holds the inserted bed and its gas
     case["output"] = {"directory": f"beds/{name}", "progress_seconds": 1e9}
     short = f"{name}_short.yaml"
     with open(short, "w") as f:
         yaml.safe_dump(case, f)
     run([short], short)
-    beds[os.path.join("out", "bubble", name, "checkpoint.h5")] = f"beds/{name}/fields_000000.h5"
+    beds[os.path.join("out", "bubble", name, "checkpoint.h5")] = f"beds/{name}/checkpoint.h5"
 
 count = 0
 for path in sorted(glob.glob(os.path.join(casedir, "[0-9]*.yaml"))):
     case = yaml.safe_load(open(path))
-    bed = case["particles"]["file"]
+    bed = case["initial"]["checkpoint"]
     if bed not in beds:
-        sys.exit(f"{path}: particles.file '{bed}' is written by no preparation case in {casedir}")
-    case["particles"]["file"] = beds[bed]
+        sys.exit(f"{path}: initial.checkpoint '{bed}' is written by no preparation case in {casedir}")
+    case["initial"]["checkpoint"] = beds[bed]
     copy = os.path.basename(path)
     with open(copy, "w") as f:
         yaml.safe_dump(case, f)

@@ -22,8 +22,8 @@ INJECTION_END = 0.18    # [s] (paper)
 TEMPERATURES = (300, 500, 700, 900)
 
 # d [mm]: depth [m], u_bg [m/s], particles (paper's Table 2); cell [m] (a divisor of the nozzle width, at
-# least 1.5 d), height [m] of the injection case, preparation height [m] (room to insert at random),
-# k_n [N/m].
+# least 1.5 d), height [m] of the injection case, preparation height [m] (room to insert at random; the
+# injection starts from the preparation's gas, so both have the same grid), k_n [N/m].
 SIZES = {
     "3mm": dict(d_mm=3, depth=0.018, u_bg=1.45, count=45000, cell=0.007, height=0.63, prep_height=0.63,
                 k_n=10000, temps=TEMPERATURES, end=0.6, prep_end=1.2, label="{d} mm glass"),
@@ -33,7 +33,7 @@ SIZES = {
                 k_n=10000, temps=TEMPERATURES, end=0.6, prep_end=1.2, label="{d} mm glass"),
     # The default case (README, tools/run-default): the 3 mm bed at half its height (22,500 particles),
     # 700 K, to 0.3 s; a few minutes on 2 cores.
-    "3mm_quick": dict(d_mm=3, depth=0.018, u_bg=1.45, count=22500, cell=0.007, height=0.35, prep_height=0.343,
+    "3mm_quick": dict(d_mm=3, depth=0.018, u_bg=1.45, count=22500, cell=0.007, height=0.35, prep_height=0.35,
                       k_n=10000, temps=(700,), end=0.3, prep_end=0.7,
                       label="3 mm glass, half-height bed"),
 }
@@ -104,16 +104,17 @@ def injection_case(name, s, T):
     label = s["label"].format(d=d_mm)
     nx = round(WIDTH / s["cell"])
     nz = round(s["height"] / s["cell"])
-    source = f"  file: out/bubble/bed_{name}/checkpoint.h5\n"
+    assert s["prep_height"] == s["height"], "the injection starts from the preparation's gas: same grid"
     return HEADER + f"""# The paper's bubble injection (section 4, Table 2): air at {T} K through the central 1.4 cm nozzle at
 # {MASS_FLUX} kg/m^2 s for {INJECTION_END} s into the {d_mm} mm glass bed at incipient fluidization (background
-# air at 300 K, u_bg = {s['u_bg']} m/s). Run bed_{name}.yaml first. bubbles.csv: bubble size and temperature,
-# hottest particle, heat flow and energy budget; figures: tools/bubble_figures.py.
+# air at 300 K, u_bg = {s['u_bg']} m/s). Run bed_{name}.yaml first: the injection starts from its final
+# state, gas and particles (initial.checkpoint), with its own clock at 0. bubbles.csv: bubble size and
+# temperature, hottest particle, heat flow and energy budget; figures: tools/bubble_figures.py.
 title: "bubble injection, {label}, {T} K"
 gravity: [0, 0, -9.81]
 domain: {{size: [{WIDTH}, {s['depth']}, {nz * s['cell']:.4f}]}}
 grid: {{cells: [{nx}, 1, {nz}], ranks: [0, 1, 1]}}
-{gas_block()}initial: {{temperature: 300, velocity: [0, 0, {s['u_bg']}]}}
+{gas_block()}initial: {{checkpoint: out/bubble/bed_{name}/checkpoint.h5}}
 boundaries:
   x_min: {{type: wall, slip: no_slip}}
   x_max: {{type: wall, slip: no_slip}}
@@ -127,7 +128,7 @@ boundaries:
       - {{min: [{NOZZLE[0]}, 0.0], max: [{NOZZLE[1]}, {s['depth']}], mass_flux: {MASS_FLUX}, temperature: {T}, start: 0, end: {INJECTION_END}}}
   z_max: {{type: outlet, pressure: 101325, temperature: 300}}
 time: {{end: {s['end']}, cfl: 0.5, dt_max: 1.0e-4}}
-{particles_block(s, source)}output:
+{particles_block(s, "")}output:
   directory: out/bubble/{name}_{T}K
   interval: 0.025
   progress_seconds: 30

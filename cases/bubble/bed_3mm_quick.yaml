@@ -5,8 +5,8 @@
 # 3mm_quick_<T>K.yaml.
 title: "bubble study, 3 mm glass, half-height bed: bed preparation (settling at u_bg)"
 gravity: [0, 0, -9.81]
-domain: {size: [0.21, 0.018, 0.3430]}
-grid: {cells: [30, 1, 49], ranks: [0, 1, 1]}
+domain: {size: [0.21, 0.018, 0.3500]}
+grid: {cells: [30, 1, 50], ranks: [0, 1, 1]}
 gas:
   model: compressible
   viscosity: {model: sutherland, value: 1.716e-5, S: 110.4}
@@ -27,7 +27,7 @@ particles:
       heat_capacity: 840
       temperature: 300
       insert: random
-      region: {min: [0, 0, 0], max: [0.21, 0.018, 0.3400]}
+      region: {min: [0, 0, 0], max: [0.21, 0.018, 0.3470]}
       count: 22500
       seed: 3
   contact: {k_n: 10000, e_n: 0.97, beta_0: 0.33, mu_f: 0.1}
