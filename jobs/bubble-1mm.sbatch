@@ -1,6 +1,8 @@
 #!/bin/bash
 # The 1 mm bubble study (550,000 glass spheres; cases/bubble, docs/bubbles.md): the bed preparation, then
-# the injection at 300, 500, 700 and 900 K from the same bed, one after the other in one allocation.
+# the injection at 300, 500, 700 and 900 K from the same bed (initial.checkpoint), then the figures, across
+# as many allocations as it needs (jobs/chain.sbatch: each job stops at a checkpoint before its time limit
+# and submits the next; finished cases are not run again).
 #   sbatch jobs/bubble-1mm.sbatch                 # all four temperatures
 #   sbatch jobs/bubble-1mm.sbatch 700 900         # some of them
 # The bubble cases split the bed across x only (grid.ranks: [0, 1, 1]), so that every rank holds an equal
@@ -12,22 +14,15 @@
 #SBATCH --ntasks=40                   # one MPI rank per core, at most 40 (see above)
 #SBATCH --cpus-per-task=1
 #SBATCH --time=04:00:00               # estimated 1.5 h of work at 40 ranks (docs/bubbles.md), ~2.5 h at 60 % efficiency
+#SBATCH --signal=B:USR1@300           # checkpoint and hand over to the next job 5 min before the limit
 #SBATCH --output=cfddem-bubble-1mm-%j.out
-set -euo pipefail
-CFDDEM=${CFDDEM:-$SLURM_SUBMIT_DIR/build/cfddem}
-# Sites with environment modules load the same MPI and PETSc that cfddem was built with, e.g.:
-#   module load openmpi petsc hdf5
-export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1
-if [ "$(id -u)" = 0 ]; then export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1; fi
+set -uo pipefail
 cd "$SLURM_SUBMIT_DIR"
-TEMPS=${*:-300 500 700 900}
-echo "cfddem bubble study, 1 mm: $SLURM_NTASKS ranks on $(hostname), job $SLURM_JOB_ID, temperatures $TEMPS"
-# The bed once (skipped when an earlier job finished it; a checkpoint alone may be from a cut-off run).
-if [ ! -f out/bubble/bed_1mm/finished ]; then
-  mpirun --bind-to core "$CFDDEM" cases/bubble/bed_1mm.yaml
-  touch out/bubble/bed_1mm/finished
-fi
-for T in $TEMPS; do
-  mpirun --bind-to core "$CFDDEM" cases/bubble/1mm_${T}K.yaml -log_view :cfddem-$SLURM_JOB_ID-1mm_${T}K.log_view
-done
-/usr/bin/python3 tools/bubble_figures.py $(for T in $TEMPS; do echo out/bubble/1mm_${T}K; done) --out out/bubble/figures_1mm
+TEMPS=(${*:-300 500 700 900})
+CHAIN_SCRIPT=$SLURM_SUBMIT_DIR/jobs/bubble-1mm.sbatch
+CHAIN_ARGS=("${TEMPS[@]}")
+CHAIN_DONE=0
+echo "cfddem bubble study, 1 mm: temperatures ${TEMPS[*]}"
+source jobs/chain.sbatch cases/bubble/bed_1mm.yaml $(for T in "${TEMPS[@]}"; do echo cases/bubble/1mm_${T}K.yaml; done)
+(( CHAIN_DONE )) && /usr/bin/python3 tools/bubble_figures.py $(for T in "${TEMPS[@]}"; do echo out/bubble/1mm_${T}K; done) \
+    --out out/bubble/figures_1mm

@@ -1,10 +1,11 @@
 #!/usr/bin/python3
 """Checkpoints that survive a kill (docs/output.md): the restart test's case (tests/data/restart_jet.yaml) with
-a checkpoint every 1 ms of simulated time is killed with SIGKILL (every process of the job at once, as a node
-failure does) again and again, at random moments and while a checkpoint is being written, and each time
-continued with --restart from whatever checkpoint.h5 is there. The chain must reach the uninterrupted run's
-end state bitwise: the final checkpoint (gas, particles by id, the run's state), every snapshot, the CSV
-series and the XDMF files. Random moments come from a fixed seed.
+a checkpoint every 1 ms of simulated time is stopped again and again -- with SIGKILL (mpirun and every rank
+at once, as a node failure does) at random moments and while a checkpoint is being written, and with
+SIGUSR1 (as SLURM's --signal), which makes it write a checkpoint at whatever step it is in and exit with 4 --
+and each time continued with --restart from whatever checkpoint.h5 is there. The chain must reach the
+uninterrupted run's end state bitwise: the final checkpoint (gas, particles by id, the run's state), every
+snapshot, the CSV series and the XDMF files. Random moments come from a fixed seed.
 
   check_kill_restart.py MPIEXEC CFDDEM CASE [KILLS]
 """
@@ -24,9 +25,11 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from check_restart import compare, series_ok  # noqa: E402
 
 mpiexec, cfddem, case = sys.argv[1:4]
-kills = int(sys.argv[4]) if len(sys.argv) > 4 else 6
+kills = int(sys.argv[4]) if len(sys.argv) > 4 else 9
 rng = random.Random(20261216)
+# twice as long as the restart test's run, so that nine stops leave some of it for the last restart
 base = open(case).read().replace("  interval: 0.005\n", "  interval: 0.005\n  checkpoint_interval: 0.001\n")
+base = re.sub(r"end: [0-9.e-]+,", "end: 0.04,", base, count=1)
 
 
 def write_case(name):
@@ -50,7 +53,36 @@ if p.returncode != 0:
 wall = time.time() - t0
 
 chain = write_case("killed")
-during_write = 0
+during_write = signalled = 0
+def session_members(sid):
+    pids = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                stat = open(f"/proc/{d}/stat").read()
+            except OSError:
+                continue
+            fields = stat[stat.rindex(")") + 2:].split()  # after "pid (comm) "
+            if int(fields[3]) == sid and fields[0] != "Z":
+                pids.append(int(d))
+    return pids
+
+
+def kill_session(sid):
+    """SIGKILL to mpirun and every rank (the ranks have process groups of their own, not its session), and
+    wait until all are gone, so that no rank finishes a write after the kill."""
+    while True:
+        pids = session_members(sid)
+        if not pids:
+            return
+        for q in pids:
+            try:
+                os.kill(q, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        time.sleep(0.005)
+
+
 def stamp(fn):
     try:
         st = os.stat(fn)
@@ -62,12 +94,12 @@ def stamp(fn):
 for k in range(kills):
     before = stamp("killed/checkpoint.h5")
     p, restarted = start(chain, "killed")
-    mode = "write" if k % 2 else "random"
+    mode = ("random", "write", "signal")[k % 3]
     # Each run is let write one new checkpoint first, so that the chain moves on; then it is killed after a
     # random delay, or a moment after the next checkpoint write has begun.
     while p.poll() is None and stamp("killed/checkpoint.h5") == before:
         time.sleep(0.0005)
-    if mode == "random":
+    if mode in ("random", "signal"):
         time.sleep(rng.uniform(0, 0.25) * wall)
     else:
         while p.poll() is None and not os.path.exists("killed/checkpoint.h5.tmp"):
@@ -77,12 +109,23 @@ for k in range(kills):
     if p.poll() is not None:
         sys.exit(f"run {k} ended ({p.returncode}) before it was killed; the case is too short for the test:\n"
                  + p.communicate()[0])
-    os.killpg(p.pid, signal.SIGKILL)
-    p.wait()
-    during_write += writing
+    if mode == "signal":
+        p.send_signal(signal.SIGUSR1)  # to mpirun, which forwards it
+        out = p.communicate()[0]
+        if p.returncode == 0 and "is already time.end" not in out and re.search(r"done: t = 4\.0+e-02 s", out):
+            print(f"stop {k + 1} (SIGUSR1) came as the run ended: it finished, exit status 0")
+            break
+        if p.returncode != 4 or "stopped by SIGUSR1" not in out:
+            sys.exit(f"run {k} did not stop on SIGUSR1 with exit status 4 ({p.returncode}):\n{out}")
+        signalled += 1
+    else:
+        kill_session(p.pid)
+        p.wait()
+        during_write += writing
     with h5py.File("killed/checkpoint.h5", "r") as f:  # there: each run wrote one before its kill
         t = float(f.attrs["time"])
-    print(f"kill {k + 1} ({mode}{', during a checkpoint write' if writing else ''}) of a run "
+    print(f"stop {k + 1} ({'SIGUSR1' if mode == 'signal' else 'SIGKILL, ' + mode}"
+          f"{', during a checkpoint write' if writing and mode != 'signal' else ''}) of a run "
           f"{'restarted' if restarted else 'started afresh'}; the newest complete checkpoint is at t = {t:.4f} s")
 if during_write == 0:
     sys.exit("no kill came during a checkpoint write")
@@ -98,5 +141,6 @@ snaps = sorted(os.path.basename(f) for f in glob.glob("uninterrupted/fields_*.h5
 for s in snaps:
     compare(f"uninterrupted/{s}", f"killed/{s}", 0)
 compare("uninterrupted/checkpoint.h5", "killed/checkpoint.h5", 0, skip=("run/case.resolved", "run/case.file"))
-print(f"{kills} kills ({during_write} during a checkpoint write), then the last restart ran to the end: bitwise equal "
-      f"to the uninterrupted run ({len(snaps)} snapshots, CSV series, XDMF, final checkpoint)")
+print(f"{kills} stops ({kills - signalled} SIGKILLs, {during_write} of them during a checkpoint write; {signalled} "
+      f"SIGUSR1 at an arbitrary step), then the last restart ran to the end: bitwise equal to the uninterrupted run "
+      f"({len(snaps)} snapshots, CSV series, XDMF, final checkpoint)")

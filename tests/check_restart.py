@@ -11,9 +11,9 @@ stopped and continued with --restart, against the same run uninterrupted.
                     rank count agrees with the uninterrupted run at the first count to ROUNDOFF (relative to
                     each dataset's largest magnitude). The gas's pressure solve and reductions sum in another
                     order on another split, so the fields differ in the last bits from the first step on
-                    (measured <= 4.9e-14 after one step), and the DEM, bitwise in itself, amplifies that
-                    through the contacts: measured <= 2.3e-13 after 5 steps (4 -> 1, the particles'
-                    other_impulse), hence the limit. Later the DEM's chaos makes the runs part.
+                    and the continued run builds its neighbour lists at the restart, so contact forces sum
+                    in another order: measured <= 5.6e-14 after 5 steps (2 -> 4), hence the limit. Later the
+                    DEM's chaos makes the runs part.
 
   check_restart.py MPIEXEC CFDDEM CASE
 """
@@ -27,7 +27,7 @@ import sys
 import h5py
 import numpy as np
 
-ROUNDOFF = 2e-12
+ROUNDOFF = 5e-13
 
 
 def variant(name, end):
@@ -154,8 +154,10 @@ def main():
             run(4, "cont_np4_np4.yaml", "--restart", "same_np4/checkpoint.h5")
             compare(f"{ref_dir}/checkpoint.h5", "same_np4/checkpoint.h5", 0, skip=("run/case.resolved", "run/case.file"))
             print("written at 4 ranks (2 x 2), continued at 4 for 5 flow steps: bitwise")
+        # (where the continued run built its neighbour lists differs: it built them at the restart)
         worst = compare(f"{ref_dir}/checkpoint.h5", f"{sdir}/checkpoint.h5", ROUNDOFF,
-                        skip=("run/case.resolved", "run/case.file"))
+                        skip=("run/case.resolved", "run/case.file", "particles/build_position", "run/dem.rank_rows",
+                              "run/dem.cuts"))
         print(f"written at {a} rank(s), continued at {b} for 5 flow steps: largest relative difference {worst:.2e} "
               f"(limit {ROUNDOFF:g})")
 

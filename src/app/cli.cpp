@@ -75,7 +75,7 @@ void report_unused_options(int rank) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  install_stop_handlers();  // at once, so that an early signal is not fatal; again after PetscInitialize
+  install_stop_handlers();  // at once: a signal during the set-up stops the run after its first step
   MPI_Init(&argc, &argv);
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
@@ -152,6 +152,9 @@ int main(int argc, char** argv) {
     std::string key = k[0] == '-' ? k : "-" + k;
     PetscOptionsSetValue(nullptr, key.c_str(), v.empty() ? nullptr : v.c_str());
   }
+  // PETSc's own signal handlers would take SIGTERM and SIGUSR1 from ours (install_stop_handlers) and, when
+  // PetscFinalize removes them, leave those signals fatal while the run shuts down: cfddem keeps its own.
+  PetscOptionsSetValue(nullptr, "-no_signal_handler", nullptr);
   // PETSc sees only its own options: cfddem's (--check) and the case path stay out of its option table, so
   // that what it reports unused is what the user gave it.
   std::vector<char*> petsc_argv{argv[0]};
@@ -170,9 +173,6 @@ int main(int argc, char** argv) {
     return 1;
   }
   return_freed_memory();
-  // Again after PetscInitialize, whose own handlers take these signals; before the set-up, so that a signal
-  // during it stops the run after its first step.
-  install_stop_handlers();
   int code = 0;
   try {
     if (check) {

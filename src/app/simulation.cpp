@@ -19,6 +19,16 @@ extern "C" void on_stop_signal(int sig) {
   if (g_stop_signal == 0) g_stop_signal = sig;
 }
 
+// The planes between the ranks' boxes, x's then y's then z's, each list led by its length.
+std::vector<double> flat_cuts(const grid::Grid& g) {
+  std::vector<double> f;
+  for (const auto& c : g.rank_cuts()) {
+    f.push_back(static_cast<double>(c.size()));
+    f.insert(f.end(), c.begin(), c.end());
+  }
+  return f;
+}
+
 // The DEM's parameters from the case: k_n from the collision time if asked, walls inheriting the
 // particle-particle coefficients, outlet faces open.
 dem::DemParams dem_params(const config::CaseConfig& cfg) {
@@ -124,6 +134,9 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
   gas_ = std::make_unique<gas::GasSolver>(*grid_, cfg_);
   gas_->initialize();
   const bool restart = !opt_.restart.empty();
+  int size = 1;
+  MPI_Comm_size(comm, &size);
+  bool same_split = false;  // a restart on the rank count and split that wrote the checkpoint
   RunState saved;
   if (restart) {
     saved = io::read_checkpoint_state(comm, opt_.restart, "--restart", *gas_);
@@ -147,8 +160,14 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
     dem_ = std::make_unique<dem::DemSolver>(*dec_, dem_params(cfg_));
     particles::Id next = 0;
     if (restart) {
-      // the checkpoint's particles are the run's particles: neither the groups nor particles.file again
-      io::read_particles(comm, opt_.restart, "--restart", *dem_, true);
+      // The checkpoint's particles are the run's particles: neither the groups nor particles.file again.
+      // On the rank split that wrote them each rank takes its own rows back, in its own order.
+      same_split = saved.has("dem.rank_rows") && saved.array("dem.rank_rows").size() == static_cast<size_t>(size) &&
+                   saved.has("dem.cuts") && saved.array("dem.cuts") == flat_cuts(*grid_);
+      std::vector<long long> rows;
+      if (same_split)
+        for (double r : saved.array("dem.rank_rows")) rows.push_back(static_cast<long long>(r));
+      io::read_particles(comm, opt_.restart, "--restart", *dem_, true, same_split ? &rows : nullptr);
     } else if (!cfg_.particles.file.empty() || !from.empty()) {
       io::read_particles(comm, from.empty() ? cfg_.particles.file : from,
                          from.empty() ? cfg_.file + ": particles.file" : from_key, *dem_);
@@ -161,7 +180,8 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
     const std::vector<particles::Id> first =
         restart ? std::vector<particles::Id>{next} : insert_groups(cfg_, *dec_, *dem_, next);
     try {
-      dem_->setup();
+      if (same_split) dem_->resume();
+      else dem_->setup();
     } catch (const InputError& e) {  // the halo against the rank boxes, raised on every rank alike
       throw InputError(cfg_.file + ": " + e.what());
     }
@@ -223,6 +243,15 @@ RunState Simulation::state() const {
   s.put("run.next_checkpoint", next_ckpt_);
   s.put_text("case.resolved", config::resolved_text(cfg_));
   s.put_text("case.file", cfg_.file);
+  if (dem_) {  // each rank's particle count (the rows are rank after rank) and the split
+    int size = 1;
+    MPI_Comm_size(comm_, &size);
+    long long mine = static_cast<long long>(dem_->particles().n_owned());
+    std::vector<long long> rows(static_cast<size_t>(size));
+    CFD_MPI(MPI_Allgather(&mine, 1, MPI_LONG_LONG, rows.data(), 1, MPI_LONG_LONG, comm_));
+    s.put("dem.rank_rows", std::vector<double>(rows.begin(), rows.end()));
+    s.put("dem.cuts", flat_cuts(*grid_));
+  }
   if (coupler_) coupler_->save(s);
   if (snap_) snap_->save(s);
   if (mon_) mon_->save(s);

@@ -37,7 +37,7 @@ Real DemSolver::collision_time() const {
   return tc;
 }
 
-void DemSolver::setup() {
+void DemSolver::size_halo() {
   double dmax = 0;
   for (size_t i = 0; i < p_.n_owned(); ++i) dmax = std::max(dmax, p_.d[i]);
   CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &dmax, 1, MPI_DOUBLE, MPI_MAX, dec_.comm()));
@@ -47,7 +47,23 @@ void DemSolver::setup() {
   // Particles added after a file was read (or without one) start without contact history.
   if (memos_.start.empty() || memos_.start.size() > p_.n_owned() + 1) memos_.clear();
   memos_.start.resize(p_.n_owned() + 1, memos_.start.back());
+}
+
+void DemSolver::setup() {
+  size_halo();
   redistribute();
+}
+
+void DemSolver::resume() {
+  size_halo();
+  if (par_.frozen) return;  // in the order they were written, which is the order they were sorted in
+  const size_t n = p_.n_owned();
+  const std::vector<Vec3> now(p_.x.begin(), p_.x.begin() + n);
+  std::copy(p_.xb.begin(), p_.xb.begin() + n, p_.x.begin());
+  halo_.build(dec_, p_, width_);
+  build_lists();
+  std::copy(now.begin(), now.end(), p_.x.begin());
+  halo_.gather(p_);
 }
 
 size_t DemSolver::redistribute() {
@@ -321,7 +337,7 @@ void DemSolver::build_lists() {
       ws_.push_back(spring_of(i, particles::wall_partner(f)));
     }
   memos_.clear();
-  x_build_.assign(p_.x.begin(), p_.x.begin() + n);
+  std::copy(p_.x.begin(), p_.x.begin() + n, p_.xb.begin());
 }
 
 // The contact loop is most of a DEM step. It is compiled twice, for baseline x86-64 and for x86-64-v3
@@ -405,7 +421,7 @@ void DemSolver::step(Real dt) {
       p_.w[i][c] += dt * p_.tq[i][c] * iI;
     }
     Real s = 0;
-    for (int c = 0; c < 3; ++c) s += (p_.x[i][c] - x_build_[i][c]) * (p_.x[i][c] - x_build_[i][c]);
+    for (int c = 0; c < 3; ++c) s += (p_.x[i][c] - p_.xb[i][c]) * (p_.x[i][c] - p_.xb[i][c]);
     disp2 = std::max(disp2, s);
   }
   const double t0 = wall_time();
@@ -479,8 +495,8 @@ long long DemSolver::count_overlaps(Real fraction, const std::function<bool(part
 }
 
 size_t DemSolver::bytes() const {
-  return p_.bytes() + pairs_.capacity() * sizeof(Pair) + wp_.capacity() * 4 + (ws_.capacity() +
-         x_build_.capacity()) * sizeof(Vec3) + wf_.capacity();
+  return p_.bytes() + pairs_.capacity() * sizeof(Pair) + wp_.capacity() * 4 + ws_.capacity() * sizeof(Vec3) +
+         wf_.capacity();
 }
 
 }  // namespace cfddem::dem

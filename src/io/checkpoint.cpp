@@ -249,7 +249,6 @@ void deserialize(const std::vector<char>& b, RunState& s) {
 
 void write_checkpoint(MPI_Comm comm, const std::string& path, gas::GasSolver& gas, dem::DemSolver* dem,
                       const RunState& state, Real t, Int step) {
-  if (dem) dem->refresh();  // the lists a restart builds, built here too: both runs go on alike
   const std::string tmp = path + ".tmp";
   PetscViewer v;
   CFD_PETSC(PetscViewerHDF5Open(comm, tmp.c_str(), FILE_MODE_WRITE, &v));

@@ -205,7 +205,7 @@ void write_particle_checkpoint(MPI_Comm comm, const std::string& path, dem::DemS
 }
 
 long long read_particles(MPI_Comm comm, const std::string& path, const std::string& key, dem::DemSolver& dem,
-                         bool restart) {
+                         bool restart, const std::vector<long long>* rank_rows) {
   int rank = 0, size = 1;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &size);
@@ -222,6 +222,15 @@ long long read_particles(MPI_Comm comm, const std::string& path, const std::stri
   const bool has_contacts = head[1] != 0;
   std::vector<long long> rows(static_cast<size_t>(size));
   for (int q = 0; q < size; ++q) rows[q] = total / size + (q < total % size ? 1 : 0);
+  if (rank_rows) {  // each rank its own rows back (the caller checked that they sum to the count)
+    if (rank_rows->size() != rows.size()) throw Error("read_particles: rank_rows is not one count per rank");
+    rows = *rank_rows;
+  }
+  // A checkpoint may hold a particle that has just left through an outlet: it is dropped at the next list
+  // rebuild, as in the run that wrote it. Elsewhere every particle is inside the domain.
+  Vec3 margin{0, 0, 0};
+  if (restart)
+    for (int d = 0; d < 3; ++d) margin[d] = 0.05 * (hi[d] - lo[d]);
   const size_t first = p.n_owned(), n = static_cast<size_t>(rows[rank]);
   p.resize(first + n);
   p.set_n_owned(first + n);
@@ -246,7 +255,7 @@ long long read_particles(MPI_Comm comm, const std::string& path, const std::stri
       }
       case R::InDomain:
         for (size_t k = 0; k < a.size(); ++k)
-          if (!std::isfinite(a[k]) || a[k] < lo[k % 3] || a[k] > hi[k % 3])
+          if (!std::isfinite(a[k]) || a[k] < lo[k % 3] - margin[k % 3] || a[k] > hi[k % 3] + margin[k % 3])
             return r.where(format("dataset /particles/%s, row %zu: %c = %.17g m is %s the case's domain [%g, %g] m", info.name,
                                   k / 3, "xyz"[k % 3], a[k], std::isfinite(a[k]) ? "outside" : "not finite, and not in",
                                   lo[k % 3], hi[k % 3]));

@@ -60,9 +60,14 @@ class DemSolver {
   // Collective: sends the particles added on each rank (anywhere in the domain) to their owners, builds
   // the halo and the neighbour lists. Call after adding particles, before stepping.
   void setup();
+  void size_halo();  // d_max, skin and halo width from the particles present (collective)
+  // Collective: instead of setup(), for the particles of a checkpoint read back on the ranks and in the
+  // order that wrote them (same rank count and split): the halo and the lists are rebuilt as they were
+  // built, at the particles' build positions, so that the run goes on bitwise as if it had not stopped (the
+  // order of the contacts, and with it the last bits of every force, depends on when lists were built).
+  void resume();
   // Collective: migrates, re-sorts and rebuilds the lists now (as a step does when particles have moved
-  // half the skin). A checkpoint does this first, so that a run restarted from it and the run that wrote
-  // it continue identically (the contact order depends on when the lists were built).
+  // half the skin). The particle-only checkpoint (io::write_particle_checkpoint) does this first.
   void refresh();
   // Collective: one DEM step of size dt.
   void step(Real dt);
@@ -116,7 +121,6 @@ class DemSolver {
   comm::HaloPlan halo_;
   particles::ContactMemos memos_;
   Real skin_ = 0, width_ = 0, d_max_ = 0;
-  std::vector<Vec3> x_build_;  // owned positions at the last rebuild
   // particle pairs within the cutoff (local indices, a first in (bin, id) order) and wall contacts
   struct Pair {
     std::uint32_t a, b;

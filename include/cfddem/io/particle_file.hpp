@@ -10,6 +10,7 @@
 #include <petscviewer.h>
 
 #include <string>
+#include <vector>
 
 #include "cfddem/dem/dem_solver.hpp"
 
@@ -24,8 +25,9 @@ void write_particle_checkpoint(MPI_Comm comm, const std::string& path, dem::DemS
 // Collective: reads a particle file written by either of the above; each rank takes an equal share of the
 // rows as owned particles (DemSolver::setup() sends them to their owners) with their contact history when
 // the file has one. restart: the checkpoint-only attributes are required (otherwise read when present).
+// rank_rows: how many rows each rank takes, in rank order (a checkpoint's own split), instead of equal shares.
 // Throws InputError naming the file (and key) when it cannot be read. Returns the count.
 long long read_particles(MPI_Comm comm, const std::string& path, const std::string& key, dem::DemSolver& dem,
-                         bool restart = false);
+                         bool restart = false, const std::vector<long long>* rank_rows = nullptr);
 
 }  // namespace cfddem::io

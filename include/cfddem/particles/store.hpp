@@ -86,6 +86,7 @@ class ParticleStore {
   std::vector<Real> m;      // mass [kg]
   std::vector<Vec3> f;      // force accumulator [N] (owned)
   std::vector<Vec3> tq;     // torque accumulator [N m] (owned)
+  std::vector<Vec3> xb;     // position when the DEM last built its neighbour lists [m] (owned)
   std::vector<Real> T;      // temperature [K] (thermal only)
   std::vector<Real> cp;     // specific heat capacity [J/(kg K)] (thermal only)
   std::vector<Vec3> fe;     // force from the gas, constant over a flow step [N] (coupled only, owned)
@@ -112,6 +113,7 @@ class ParticleStore {
     fn(AttributeInfo{"mass", "kg", all, R::Mass}, s.m);
     fn(AttributeInfo{"force", "N", 0, R::None}, s.f);
     fn(AttributeInfo{"torque", "N m", 0, R::None}, s.tq);
+    fn(AttributeInfo{"build_position", "m", kCheckpoint, R::Finite}, s.xb);
     if (s.thermal_) {
       fn(AttributeInfo{"temperature", "K", moving, R::Positive}, s.T);
       fn(AttributeInfo{"heat_capacity", "J/(kg K)", all, R::Positive}, s.cp);
