@@ -6,7 +6,9 @@ stopped and continued with --restart, against the same run uninterrupted.
                     2 ranks: every output equals the uninterrupted run's bitwise -- monitors.csv, the
                     profile, bubbles.csv, both XDMF files, every snapshot (gas fields, particles by id) and
                     the final checkpoint (gas, particles by id, the run's state).
-                    The same at 4 ranks (a 2 x 2 split) over 5 flow steps.
+                    The same at 4 ranks (a 2 x 2 split) over 5 flow steps. And checkpoints change nothing:
+                    with more of them on the wall clock (output.checkpoint_wall_seconds), at arbitrary
+                    steps, the run is bitwise the same.
   other rank count  1 -> 2, 2 -> 4, 4 -> 1: the checkpoint at 0.01 s continued for 5 flow steps at another
                     rank count agrees with the uninterrupted run at the first count to ROUNDOFF (relative to
                     each dataset's largest magnitude). The gas's pressure solve and reductions sum in another
@@ -131,6 +133,20 @@ def main():
     for s in snaps:
         compare(os.path.join(full_dir, s), os.path.join(stop_dir, s), 0)
     compare(f"{full_dir}/checkpoint.h5", f"{stop_dir}/checkpoint.h5", 0, skip=("run/case.resolved", "run/case.file"))
+    # Checkpoints change nothing: the same run with one every 0.1 s of wall time as well, at whatever step
+    # the clock says, equals the run without them.
+    wall_case, wall_dir = variant("wall_checkpoints", 0.02)
+    text = open(wall_case).read().replace("  interval: 0.005\n", "  interval: 0.005\n  checkpoint_wall_seconds: 0.1\n")
+    open(wall_case, "w").write(text)
+    log = run(2, wall_case)
+    extra = len(re.findall(r"checkpoint at t = .* \(output\.checkpoint_wall_seconds\)", log))
+    if extra == 0:
+        sys.exit("no checkpoint on the wall clock was written:\n" + log)
+    for fn in ("monitors.csv", "bubbles.csv"):
+        if open(os.path.join(full_dir, fn), "rb").read() != open(os.path.join(wall_dir, fn), "rb").read():
+            sys.exit(f"{wall_dir}/{fn}: checkpoints on the wall clock changed the run")
+    compare(f"{full_dir}/checkpoint.h5", f"{wall_dir}/checkpoint.h5", 0, skip=("run/case.resolved", "run/case.file"))
+    print(f"with {extra} more checkpoints on the wall clock, at arbitrary steps: bitwise the same run")
     rows = len(open(os.path.join(full_dir, "monitors.csv")).read().splitlines()) - 1
     print(f"stopped at 0.01 s and continued to 0.02 s at 2 ranks: bitwise equal to the uninterrupted run "
           f"({len(snaps)} snapshots, {rows} monitor rows, bubbles, profile, XDMF, final checkpoint)")

@@ -438,6 +438,9 @@ RunSummary Simulation::run(Real t_stop) {
     if (snap_ && (checkpoint_due || (flags & (kWallCheckpoint | kSignal)))) {
       write_checkpoint();
       last_checkpoint_wall = wall_time();
+      if (opt_.progress && (flags & kWallCheckpoint) && !checkpoint_due)
+        log0(comm_, format("  checkpoint at t = %.6e s, step %d (output.checkpoint_wall_seconds)\n", t_,
+                           static_cast<int>(step_)));
     }
     if (flags & kSignal) {
       int sig = g_stop_signal;
