@@ -1,7 +1,7 @@
 // Particles in HDF5 (group /particles), shared by snapshots and checkpoints: one dataset per attribute of
 // particles::ParticleStore::visit() with the flag kSnapshot (kCheckpoint in checkpoints), (N) or (N, 3):
 //   id, position, velocity, omega, diameter, mass [, temperature, heat_capacity]
-//   [gas_force, other_impulse]                            -- checkpoints of coupled runs only
+//   build_position [, gas_force, other_impulse]            -- checkpoints only (the last two: coupled runs)
 //   contact_count (N) and contacts (M, 4): partner id, tangential spring (x, y, z)   -- checkpoints only
 // Rows are the owned particles of all ranks, rank after rank. Any such file can start a run
 // (particles.file): a settled bed written by an earlier run, or a checkpoint, which also restores the
