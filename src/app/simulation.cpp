@@ -427,13 +427,13 @@ RunSummary Simulation::run(Real t_stop) {
     const double now = wall_time();
     // Rank 0's clock decides (progress line, wall-time checkpoint) and any rank's signal, so that the
     // collective work that follows runs on every rank or none.
-    enum { kShow = 1, kWallCheckpoint = 2, kSignal = 4 };
+    enum { kShow = 1, kWallCheckpoint = 2, kSigTerm = 4, kSigUsr1 = 8, kSignal = kSigTerm | kSigUsr1 };
     int flags = 0;
     if (rank == 0 && opt_.progress && (now - last_progress >= cfg_.output.progress_seconds || t_ >= t_end - eps_t))
       flags |= kShow;
     if (rank == 0 && cfg_.output.checkpoint_wall_seconds > 0 && now - last_checkpoint_wall >= cfg_.output.checkpoint_wall_seconds)
       flags |= kWallCheckpoint;
-    if (g_stop_signal) flags |= kSignal;
+    if (g_stop_signal) flags |= g_stop_signal == SIGTERM ? kSigTerm : kSigUsr1;
     CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &flags, 1, MPI_INT, MPI_BOR, comm_));
     if (snap_ && (checkpoint_due || (flags & (kWallCheckpoint | kSignal)))) {
       write_checkpoint();
@@ -443,12 +443,10 @@ RunSummary Simulation::run(Real t_stop) {
                            static_cast<int>(step_)));
     }
     if (flags & kSignal) {
-      int sig = g_stop_signal;
-      CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &sig, 1, MPI_INT, MPI_MAX, comm_));
-      sum.stop_signal = sig;
+      sum.stop_signal = flags & kSigUsr1 ? SIGUSR1 : SIGTERM;
       if (opt_.progress)
         log0(comm_, format("stopped by %s at t = %.6e s, step %d: checkpoint %s/checkpoint.h5 written; continue "
-                           "with --restart %s/checkpoint.h5\n", sig == SIGTERM ? "SIGTERM" : sig == SIGUSR1 ? "SIGUSR1" : "a signal",
+                           "with --restart %s/checkpoint.h5\n", sum.stop_signal == SIGUSR1 ? "SIGUSR1" : "SIGTERM",
                            t_, static_cast<int>(step_), cfg_.output.directory.c_str(), cfg_.output.directory.c_str()));
       break;
     }

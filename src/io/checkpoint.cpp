@@ -21,17 +21,21 @@ constexpr const char* kFormat = "cfddem checkpoint";
 
 // ---- rank 0's HDF5 writes: the root attributes and /run ----
 
-bool put_text_attr(hid_t loc, const char* name, const std::string& s) {
+// A fixed-length text as an attribute of loc, or as a dataset in it.
+bool put_text_object(hid_t loc, const char* name, const std::string& s, bool attribute) {
   const hid_t t = H5Tcopy(H5T_C_S1);
   H5Tset_size(t, std::max<size_t>(1, s.size()));
   const hid_t sp = H5Screate(H5S_SCALAR);
-  const hid_t a = H5Acreate2(loc, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
-  const bool ok = a >= 0 && H5Awrite(a, t, s.empty() ? "" : s.c_str()) >= 0;
-  if (a >= 0) H5Aclose(a);
+  const hid_t o = attribute ? H5Acreate2(loc, name, t, sp, H5P_DEFAULT, H5P_DEFAULT)
+                            : H5Dcreate2(loc, name, t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const char* data = s.empty() ? "" : s.c_str();
+  const bool ok = o >= 0 && (attribute ? H5Awrite(o, t, data) : H5Dwrite(o, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, data)) >= 0;
+  if (o >= 0) attribute ? H5Aclose(o) : H5Dclose(o);
   H5Sclose(sp);
   H5Tclose(t);
   return ok;
 }
+bool put_text_attr(hid_t loc, const char* name, const std::string& s) { return put_text_object(loc, name, s, true); }
 
 bool put_double_attr(hid_t loc, const char* name, double x) {
   const hid_t sp = H5Screate(H5S_SCALAR);
@@ -52,18 +56,6 @@ bool put_doubles(hid_t g, const std::string& name, const std::vector<double>& v)
   return ok;
 }
 
-bool put_text(hid_t g, const std::string& name, const std::string& s) {
-  const hid_t t = H5Tcopy(H5T_C_S1);
-  H5Tset_size(t, std::max<size_t>(1, s.size()));
-  const hid_t sp = H5Screate(H5S_SCALAR);
-  const hid_t d = H5Dcreate2(g, name.c_str(), t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  const bool ok = d >= 0 && H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, s.empty() ? "" : s.c_str()) >= 0;
-  if (d >= 0) H5Dclose(d);
-  H5Sclose(sp);
-  H5Tclose(t);
-  return ok;
-}
-
 // Rank 0, after every rank has closed the file: the root attributes and /run, then the file to disk.
 std::string write_run_group(const std::string& tmp, const RunState& state, Real t, Int step) {
   QuietHdf5 quiet;
@@ -75,7 +67,7 @@ std::string write_run_group(const std::string& tmp, const RunState& state, Real 
   const hid_t g = ok ? H5Gcreate2(f, "/run", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT) : -1;
   ok = ok && g >= 0;
   for (const auto& [k, v] : state.values) ok = ok && put_doubles(g, k, v);
-  for (const auto& [k, s] : state.texts) ok = ok && put_text(g, k, s);
+  for (const auto& [k, s] : state.texts) ok = ok && put_text_object(g, k.c_str(), s, false);
   if (g >= 0) H5Gclose(g);
   ok = H5Fclose(f) >= 0 && ok;
   if (!ok) return "cannot write the /run group of " + tmp;
