@@ -53,7 +53,8 @@ if p.returncode != 0:
 wall = time.time() - t0
 
 chain = write_case("killed")
-during_write = signalled = 0
+during_write = signalled = stops = 0
+finished = False
 def session_members(sid):
     pids = []
     for d in os.listdir("/proc"):
@@ -100,20 +101,29 @@ for k in range(kills):
     while p.poll() is None and stamp("killed/checkpoint.h5") == before:
         time.sleep(0.0005)
     if mode in ("random", "signal"):
-        time.sleep(rng.uniform(0, 0.25) * wall)
+        # at most half the run's wall time over all stops, so that the stops cannot use up the run however
+        # loaded the machine was during the uninterrupted run
+        time.sleep(rng.uniform(0, 0.5 / kills) * wall)
     else:
         while p.poll() is None and not os.path.exists("killed/checkpoint.h5.tmp"):
             time.sleep(0.0002)
         time.sleep(rng.uniform(0, 0.003))
     writing = os.path.exists("killed/checkpoint.h5.tmp")
     if p.poll() is not None:
-        sys.exit(f"run {k} ended ({p.returncode}) before it was killed; the case is too short for the test:\n"
-                 + p.communicate()[0])
+        # The run reached time.end before its stop came (its checkpoint writes alone can take that long on a
+        # busy machine). It is a complete run of the chain, not a failure: the stops so far are checked below.
+        out = p.communicate()[0]
+        if p.returncode != 0:
+            sys.exit(f"run {k} failed ({p.returncode}):\n{out}")
+        print(f"run {k + 1} reached time.end before its stop came")
+        finished = True
+        break
     if mode == "signal":
         p.send_signal(signal.SIGUSR1)  # to mpirun, which forwards it
         out = p.communicate()[0]
         if p.returncode == 0 and "is already time.end" not in out and re.search(r"done: t = 4\.0+e-02 s", out):
             print(f"stop {k + 1} (SIGUSR1) came as the run ended: it finished, exit status 0")
+            finished = True
             break
         if p.returncode != 4 or "stopped by SIGUSR1" not in out:
             sys.exit(f"run {k} did not stop on SIGUSR1 with exit status 4 ({p.returncode}):\n{out}")
@@ -122,17 +132,19 @@ for k in range(kills):
         kill_session(p.pid)
         p.wait()
         during_write += writing
+    stops += 1
     with h5py.File("killed/checkpoint.h5", "r") as f:  # there: each run wrote one before its kill
         t = float(f.attrs["time"])
     print(f"stop {k + 1} ({'SIGUSR1' if mode == 'signal' else 'SIGKILL, ' + mode}"
           f"{', during a checkpoint write' if writing and mode != 'signal' else ''}) of a run "
           f"{'restarted' if restarted else 'started afresh'}; the newest complete checkpoint is at t = {t:.4f} s")
-if during_write == 0:
-    sys.exit("no kill came during a checkpoint write")
-p, restarted = start(chain, "killed")
-out = p.communicate()[0]
-if p.returncode != 0 or not restarted:
-    sys.exit(f"the last restart failed ({p.returncode}):\n{out}")
+if during_write == 0 or signalled == 0 or stops < 3:
+    sys.exit(f"too few stops of each kind ({stops} stops, {during_write} during a checkpoint write, {signalled} SIGUSR1)")
+if not finished:
+    p, restarted = start(chain, "killed")
+    out = p.communicate()[0]
+    if p.returncode != 0 or not restarted:
+        sys.exit(f"the last restart failed ({p.returncode}):\n{out}")
 series_ok("killed")
 for fn in ("monitors.csv", "profile_T_z.csv", "bubbles.csv", "fields.xdmf", "particles.xdmf"):
     if open(f"uninterrupted/{fn}", "rb").read() != open(f"killed/{fn}", "rb").read():
@@ -141,6 +153,6 @@ snaps = sorted(os.path.basename(f) for f in glob.glob("uninterrupted/fields_*.h5
 for s in snaps:
     compare(f"uninterrupted/{s}", f"killed/{s}", 0)
 compare("uninterrupted/checkpoint.h5", "killed/checkpoint.h5", 0, skip=("run/case.resolved", "run/case.file"))
-print(f"{kills} stops ({kills - signalled} SIGKILLs, {during_write} of them during a checkpoint write; {signalled} "
+print(f"{stops} stops ({stops - signalled} SIGKILLs, {during_write} of them during a checkpoint write; {signalled} "
       f"SIGUSR1 at an arbitrary step), then the last restart ran to the end: bitwise equal to the uninterrupted run "
       f"({len(snaps)} snapshots, CSV series, XDMF, final checkpoint)")
