@@ -45,7 +45,7 @@ function(cfddem_module name)
   target_link_libraries(cfddem_${name} PUBLIC ${M_DEPS})
 endfunction()
 
-cfddem_module(core   SOURCES src/core/error.cpp src/core/log.cpp
+cfddem_module(core   SOURCES src/core/error.cpp src/core/log.cpp src/core/profile.cpp
                      DEPS PkgConfig::PETSC MPI::MPI_CXX)
 target_compile_definitions(cfddem_core PUBLIC CFDDEM_VERSION="${PROJECT_VERSION}")
 cfddem_module(config SOURCES src/config/schema.cpp src/config/case.cpp DEPS cfddem_core yaml-cpp)

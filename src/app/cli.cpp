@@ -10,6 +10,7 @@
 
 #include "cfddem/app/simulation.hpp"
 #include "cfddem/core/log.hpp"
+#include "cfddem/core/profile.hpp"
 
 namespace cfddem::app {
 
@@ -174,6 +175,7 @@ int main(int argc, char** argv) {
   }
   return_freed_memory();
   int code = 0;
+  profile::initialize();
   try {
     if (check) {
       // Everything the run sets up before its first step, without output: what would stop the run at its

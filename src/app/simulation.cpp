@@ -4,8 +4,10 @@
 #include <cmath>
 #include <csignal>
 #include <cstddef>
+#include <iterator>
 
 #include "cfddem/core/log.hpp"
+#include "cfddem/core/profile.hpp"
 #include "cfddem/dem/insertion.hpp"
 #include "cfddem/io/checkpoint.hpp"
 #include "cfddem/io/particle_file.hpp"
@@ -315,6 +317,7 @@ void Simulation::record_bubbles(Real dt) {
 }
 
 void Simulation::write_checkpoint() {
+  profile::Scope timed(profile::Phase::Output);
   io::write_checkpoint(comm_, cfg_.output.directory + "/checkpoint.h5", *gas_, dem_.get(), state(), t_, step_);
   checkpoint_step_ = step_;
 }
@@ -322,7 +325,12 @@ void Simulation::write_checkpoint() {
 RunSummary Simulation::run(Real t_stop) {
   const Real t_end = t_stop > 0 ? std::min(t_stop, cfg_.time.end) : cfg_.time.end;
   const double w0 = wall_time();
-  const double halo0 = dem_ ? dem_->halo_seconds() : 0, rebuild0 = dem_ ? dem_->rebuild_seconds() : 0;
+  using profile::Phase;
+  profile::StageScope stage;  // the time loop's own log stage; the phases are its events
+  // the phase times of this run: the events' totals now are subtracted at the end
+  constexpr Phase kReported[] = {Phase::Deposit, Phase::Gas, Phase::Exchange, Phase::DEM, Phase::Halo, Phase::Rebuild};
+  double phase0[std::size(kReported)];
+  for (size_t k = 0; k < std::size(kReported); ++k) phase0[k] = profile::seconds(kReported[k]);
   RunSummary sum;
   int size = 1;
   MPI_Comm_size(comm_, &size);
@@ -357,6 +365,7 @@ RunSummary Simulation::run(Real t_stop) {
   Real& dt = dt_;
   // Monitor rows and bubble rows at their times (each time once, also across a restart).
   auto record_monitors = [&] {
+    profile::Scope timed(Phase::Output);
     if (mon_ && t_ >= next_mon_ - eps_t) {
       mon_->record(t_, step_, dt);
       next_mon_ = mon_dt > 0 ? next_mon_ + mon_dt : t_;
@@ -393,22 +402,25 @@ RunSummary Simulation::run(Real t_stop) {
       last_limit = lim.limit;
       last_nsub = nsub_full;
     }
-    double tw = wall_time();
-    auto lap = [&tw](double& acc) {
-      const double now = wall_time();
-      acc += now - tw;
-      tw = now;
-    };
-    if (coupler_) coupler_->deposit(dt);
-    lap(sum.deposit_seconds);
-    gas::StepInfo info = gas_->step(t_, dt);
+    if (coupler_) {
+      profile::Scope timed(Phase::Deposit);
+      coupler_->deposit(dt);
+    }
+    gas::StepInfo info;
+    {
+      profile::Scope timed(Phase::Gas);
+      info = gas_->step(t_, dt);
+    }
     if (bubbles_) bubbles_->add(info.flows);
-    lap(sum.gas_seconds);
-    if (coupler_) coupler_->exchange(dt);
-    lap(sum.exchange_seconds);
-    for (long long k = 0; k < nsub; ++k) dem_->step(dt / nsub);
+    if (coupler_) {
+      profile::Scope timed(Phase::Exchange);
+      coupler_->exchange(dt);
+    }
+    if (nsub > 0) {
+      profile::Scope timed(Phase::DEM);
+      for (long long k = 0; k < nsub; ++k) dem_->step(dt / nsub);
+    }
     sum.dem_steps += nsub;
-    lap(sum.dem_seconds);
     t_ += dt;
     ++step_;
     ++sum.steps;
@@ -416,6 +428,7 @@ RunSummary Simulation::run(Real t_stop) {
     sum.max_mass_residual = std::max(sum.max_mass_residual, info.mass_residual);
     bool checkpoint_due = false;
     if (snap_ && t_ >= next_out_ - eps_t) {
+      profile::Scope timed(Phase::Output);
       snap_->write(t_, step_);
       next_out_ += out_dt;
       checkpoint_due = cfg_.output.checkpoint_interval <= 0;
@@ -476,10 +489,9 @@ RunSummary Simulation::run(Real t_stop) {
   }
   sum.t = t_;
   sum.wall_seconds = wall_time() - w0;
-  if (dem_) {
-    sum.halo_seconds = dem_->halo_seconds() - halo0;
-    sum.rebuild_seconds = dem_->rebuild_seconds() - rebuild0;
-  }
+  double* phase_sum[] = {&sum.deposit_seconds, &sum.gas_seconds, &sum.exchange_seconds, &sum.dem_seconds,
+                         &sum.halo_seconds, &sum.rebuild_seconds};
+  for (size_t k = 0; k < std::size(kReported); ++k) *phase_sum[k] = profile::seconds(kReported[k]) - phase0[k];
   static_assert(offsetof(RunSummary, rebuild_seconds) - offsetof(RunSummary, deposit_seconds) == 5 * sizeof(double));
   CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &sum.deposit_seconds, 6, MPI_DOUBLE, MPI_MAX, comm_));
   if (opt_.progress) {

@@ -10,6 +10,7 @@
 #include "cfddem/core/error.hpp"
 #include "cfddem/core/hot.hpp"
 #include "cfddem/core/log.hpp"
+#include "cfddem/core/profile.hpp"
 
 namespace cfddem::dem {
 
@@ -68,7 +69,11 @@ void DemSolver::resume() {
 
 size_t DemSolver::redistribute() {
   check_domain();
-  const size_t sent = comm::migrate(dec_, p_, memos_);
+  size_t sent = 0;
+  {
+    profile::Scope timed(profile::Phase::Migration);
+    sent = comm::migrate(dec_, p_, memos_);
+  }
   sort_spatially();
   if (par_.frozen) return sent;  // a fixed bed pays nothing for contacts: no halo, no lists
   halo_.build(dec_, p_, width_);
@@ -154,6 +159,7 @@ void DemSolver::check_domain() {
 void DemSolver::refresh() { rebuild(); }
 
 void DemSolver::rebuild() {
+  profile::Scope timed(profile::Phase::Rebuild);
   // Re-sort first and renumber the lists to match, so the contact history is collected in the new order
   // and never copied to be re-sorted (it is the largest transient of a rebuild).
   const size_t n = p_.n_owned();
@@ -407,7 +413,10 @@ void DemSolver::compute_forces(Real dt) {
 CFDDEM_HOT_CLONES
 void DemSolver::step(Real dt) {
   if (par_.frozen) return;
-  compute_forces(dt);
+  {
+    profile::Scope timed(profile::Phase::DemForces);
+    compute_forces(dt);
+  }
   const size_t n = p_.n_owned();
   double disp2 = 0;
   if (p_.coupled())  // the coupling's estimate of the non-gas forces over the next flow step
@@ -424,15 +433,17 @@ void DemSolver::step(Real dt) {
     for (int c = 0; c < 3; ++c) s += (p_.x[i][c] - p_.xb[i][c]) * (p_.x[i][c] - p_.xb[i][c]);
     disp2 = std::max(disp2, s);
   }
-  const double t0 = wall_time();
-  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &disp2, 1, MPI_DOUBLE, MPI_MAX, dec_.comm()));
+  {
+    // the displacement check waits for the slowest rank: timed with the halo update
+    profile::Scope timed(profile::Phase::Halo);
+    CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &disp2, 1, MPI_DOUBLE, MPI_MAX, dec_.comm()));
+  }
   // Two particles approaching each other close the gap by at most twice the largest displacement.
   if (!std::isfinite(disp2) || 4 * disp2 > skin_ * skin_) {
     rebuild();
-    rebuild_seconds_ += wall_time() - t0;
   } else {
+    profile::Scope timed(profile::Phase::Halo);
     halo_.gather(p_);  // ghosts at the new positions: statistics and the next step see a consistent state
-    halo_seconds_ += wall_time() - t0;
   }
 }
 

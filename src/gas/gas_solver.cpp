@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "cfddem/core/log.hpp"
+#include "cfddem/core/profile.hpp"
 #include "cfddem/gas/porous.hpp"
 
 namespace cfddem::gas {
@@ -761,18 +762,23 @@ StepInfo GasSolver::step(Real t, Real dt) {
   update_porous_drag();
   BoundaryFlows flows;
   if (energy_) {
+    profile::Scope timed(profile::Phase::Energy);
     flows = solve_energy(dt);
     T_.update_ghosts(g_.da());
     fill_scalar_ghosts(T_, true);
     check_state(t + dt, steps_ + 1, "after the energy equation");  // before a bad T reaches the pressure solve
     update_properties();
   }
-  momentum_predictor(dt);
+  {
+    profile::Scope timed(profile::Phase::GasMomentum);
+    momentum_predictor(dt);
+  }
   check_velocity(t + dt, steps_ + 1);
   refresh_velocity();
   update_density();  // the new temperature at the old pressure starts the outer iterations
   StepInfo info;
   try {
+    profile::Scope timed(profile::Phase::Pressure);
     info = pressure_correction(dt);
   } catch (const BreakdownError& e) {  // raised on every rank alike
     throw BreakdownError(format("gas breakdown at step %d, t = %.6e s: %s", static_cast<int>(steps_ + 1), t + dt, e.what()));

@@ -85,10 +85,6 @@ class DemSolver {
   // Restores contact history (from a checkpoint) before setup(): memos of the owned particles in order.
   void set_memos(particles::ContactMemos m) { memos_ = std::move(m); }
   long long rebuilds() const { return rebuilds_; }
-  // Wall time of this rank in steps' ends so far: rebuilds (migration, halo and lists) and, between them,
-  // the halo updates with the displacement check (the communication of a step) [s].
-  double rebuild_seconds() const { return rebuild_seconds_; }
-  double halo_seconds() const { return halo_seconds_; }
   Real skin() const { return skin_; }
   size_t bytes() const;  // memory held by the particle arrays and lists on this rank
 
@@ -135,7 +131,6 @@ class DemSolver {
   std::array<Real, 6> wall_pos_{};
   long long rebuilds_ = 0, removed_ = 0, migrated_ = 0;
   Vec3 wall_impulse_{0, 0, 0};  // this rank's part of DemStats::wall_impulse
-  double rebuild_seconds_ = 0, halo_seconds_ = 0;
 };
 
 }  // namespace cfddem::dem
