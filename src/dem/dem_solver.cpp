@@ -1,9 +1,6 @@
 #include "cfddem/dem/dem_solver.hpp"
 
 #include <algorithm>
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
 #include <limits>
 #include <numeric>
 
@@ -83,6 +80,11 @@ size_t DemSolver::redistribute() {
 
 ContactMemos DemSolver::memos(bool once_when_staying) const {
   ContactMemos m;
+  collect_memos(once_when_staying, m);
+  return m;
+}
+
+void DemSolver::collect_memos(bool once_when_staying, ContactMemos& m) const {
   const size_t n = p_.n_owned();
   std::vector<std::uint8_t> stays;
   if (once_when_staying) {
@@ -111,7 +113,6 @@ ContactMemos DemSolver::memos(bool once_when_staying) const {
     }
   for (size_t k = 0; k < wp_.size(); ++k)
     if (touching(ws_[k])) m.e[fill[wp_[k]]++] = ContactMemo{particles::wall_partner(wf_[k]), ws_[k]};
-  return m;
 }
 
 void DemSolver::check_domain() {
@@ -161,7 +162,8 @@ void DemSolver::refresh() { rebuild(); }
 void DemSolver::rebuild() {
   profile::Scope timed(profile::Phase::Rebuild);
   // Re-sort first and renumber the lists to match, so the contact history is collected in the new order
-  // and never copied to be re-sorted (it is the largest transient of a rebuild).
+  // and never copied to be re-sorted. The lists, the history and the search's arrays keep their memory from
+  // one rebuild to the next: a rebuild allocates nothing once the run has settled to its size.
   const size_t n = p_.n_owned();
   const std::vector<std::uint32_t> order = spatial_order();
   if (!order.empty()) {
@@ -174,22 +176,12 @@ void DemSolver::rebuild() {
     }
     for (auto& i : wp_) i = inv[i];
   }
-  memos_ = memos(true);
-  // The lists are rebuilt below; freeing them now keeps the peak memory down.
-  std::vector<Pair>().swap(pairs_);
-  std::vector<std::uint32_t>().swap(wp_);
-  std::vector<std::uint8_t>().swap(wf_);
-  std::vector<Vec3>().swap(ws_);
+  collect_memos(true, memos_);
   p_.clear_ghosts();
   long long sent = static_cast<long long>(redistribute());
   CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &sent, 1, MPI_LONG_LONG, MPI_SUM, dec_.comm()));
   migrated_ += sent;
   ++rebuilds_;
-#ifdef __GLIBC__
-  // A rebuild frees tens of MB in the middle of the heap (the contact history, the old lists); hand those
-  // pages back, or every rebuild's peak stacks on the last one's.
-  malloc_trim(0);
-#endif
 }
 
 void DemSolver::order_keys(size_t count) {
@@ -225,18 +217,35 @@ void DemSolver::sort_spatially() {
   const std::vector<std::uint32_t> order = spatial_order();
   if (order.empty()) return;
   p_.permute_owned(order);
-  ContactMemos m;
-  m.e.reserve(memos_.e.size());
+  ContactMemos& m = memo_scratch_;  // reused, as memos_ is
+  m.reset();
   for (std::uint32_t i : order) {
     for (auto k = memos_.start[i]; k < memos_.start[i + 1]; ++k) m.e.push_back(memos_.e[k]);
     m.start.push_back(static_cast<std::uint32_t>(m.e.size()));
   }
-  memos_ = std::move(m);
+  std::swap(memos_, m);
+}
+
+void DemSolver::rank_order(size_t n, size_t all) {
+  // The owned particles are in (bin, id) order already (sort_spatially); the ghosts are sorted and merged in.
+  seq_.resize(all);
+  auto ghosts = seq_.begin() + static_cast<std::ptrdiff_t>(n);
+  std::iota(seq_.begin(), seq_.end(), 0);
+  auto cmp = [&](std::uint32_t a, std::uint32_t b) { return before(a, b); };
+  if (!std::is_sorted(seq_.begin(), ghosts, cmp)) {
+    std::sort(seq_.begin(), seq_.end(), cmp);  // not reached from redistribute(); kept for safety
+  } else {
+    std::sort(ghosts, seq_.end(), cmp);
+    std::inplace_merge(seq_.begin(), ghosts, seq_.end(), cmp);
+  }
+  rank_.resize(all);
+  for (size_t k = 0; k < all; ++k) rank_[seq_[k]] = static_cast<std::uint32_t>(k);
 }
 
 void DemSolver::build_lists() {
   const size_t n = p_.n_owned(), all = p_.size();
   order_keys(all);
+  rank_order(n, all);
   // Cell lists over this rank's box plus the halo; cells at least as wide as the pair cutoff.
   const Vec3 blo = dec_.lo(dec_.rank()), bhi = dec_.hi(dec_.rank());
   Vec3 lo;
@@ -256,27 +265,26 @@ void DemSolver::build_lists() {
     for (int d = 0; d < 3; ++d) nb[d] = std::max<Int>(1, static_cast<Int>(nb[d] / s));
   }
   for (int d = 0; d < 3; ++d) inv[d] = nb[d] / len[d];
-  auto cell_of = [&](const Vec3& x) {
-    Int c[3];
-    for (int d = 0; d < 3; ++d) c[d] = std::clamp<Int>(static_cast<Int>((x[d] - lo[d]) * inv[d]), 0, nb[d] - 1);
-    return Int3{c[0], c[1], c[2]};
-  };
+  // Counting sort into the cells; each cell's particles are then contiguous copies (position, radius, rank
+  // in (bin, id) order, index), so the search below streams through memory.
   const size_t ncell = static_cast<size_t>(nb[0]) * nb[1] * nb[2];
-  std::vector<std::uint32_t> head(ncell + 1, 0), order(all);
-  std::vector<std::uint32_t> cell(all);
+  cell_head_.assign(ncell + 1, 0);
+  cell_of_.resize(all);
   for (size_t i = 0; i < all; ++i) {
-    const Int3 c = cell_of(p_.x[i]);
-    cell[i] = static_cast<std::uint32_t>((c[2] * nb[1] + c[1]) * nb[0] + c[0]);
-    ++head[cell[i] + 1];
+    Int c[3];
+    for (int d = 0; d < 3; ++d) c[d] = std::clamp<Int>(static_cast<Int>((p_.x[i][d] - lo[d]) * inv[d]), 0, nb[d] - 1);
+    cell_of_[i] = static_cast<std::uint32_t>((c[2] * nb[1] + c[1]) * nb[0] + c[0]);
+    ++cell_head_[cell_of_[i] + 1];
   }
-  std::partial_sum(head.begin(), head.end(), head.begin());
-  {
-    std::vector<std::uint32_t> fill(head.begin(), head.end() - 1);
-    for (size_t i = 0; i < all; ++i) order[fill[cell[i]]++] = static_cast<std::uint32_t>(i);
-  }
+  std::partial_sum(cell_head_.begin(), cell_head_.end(), cell_head_.begin());
+  cell_fill_.assign(cell_head_.begin(), cell_head_.end() - 1);
+  near_.resize(all);
+  for (size_t i = 0; i < all; ++i)
+    near_[cell_fill_[cell_of_[i]]++] =
+        Near{p_.x[i][0], p_.x[i][1], p_.x[i][2], 0.5 * p_.d[i], rank_[i], static_cast<std::uint32_t>(i)};
   // The spring of a contact, from the history its owned particle i carries (a short list).
   auto find = [&](size_t i, Id partner, Vec3& s) {
-    if (i + 1 < memos_.start.size())
+    if (i < n && i + 1 < memos_.start.size())
       for (auto k = memos_.start[i]; k < memos_.start[i + 1]; ++k)
         if (memos_.e[k].partner == partner) {
           s = memos_.e[k].spring;
@@ -290,46 +298,47 @@ void DemSolver::build_lists() {
     return s;
   };
   // A pair of owned particles: its history may be kept by either (memos(true) keeps it once).
-  auto pair_spring = [&](size_t i, size_t o) {
+  auto pair_spring = [&](size_t a, size_t b) {
     Vec3 s{0, 0, 0};
-    if (!find(i, p_.id[o], s) && o < n) find(o, p_.id[i], s);
+    if (!find(a, p_.id[b], s)) find(b, p_.id[a], s);
     return s;
   };
-  // Two passes over the cell lists: count, then fill a list of exactly that size (a growing vector
-  // would hold up to three times the memory while it doubles).
-  auto scan = [&](auto&& emit) {
-    for (size_t i = 0; i < n; ++i) {
-      const Int3 c = cell_of(p_.x[i]);
-      for (Int k = std::max<Int>(0, c[2] - 1); k <= std::min<Int>(nb[2] - 1, c[2] + 1); ++k)
-        for (Int j = std::max<Int>(0, c[1] - 1); j <= std::min<Int>(nb[1] - 1, c[1] + 1); ++j)
-          for (Int l = std::max<Int>(0, c[0] - 1); l <= std::min<Int>(nb[0] - 1, c[0] + 1); ++l) {
-            const size_t cc = (k * nb[1] + j) * nb[0] + l;
-            for (auto q = head[cc]; q < head[cc + 1]; ++q) {
-              const std::uint32_t o = order[q];
-              if (o == i) continue;
-              if (o < n && before(o, static_cast<std::uint32_t>(i))) continue;  // owned pair: found from its first particle
-              const Real cut = 0.5 * (p_.d[i] + p_.d[o]) + skin_;
-              Real r2 = 0;
-              for (int d = 0; d < 3; ++d) r2 += (p_.x[o][d] - p_.x[i][d]) * (p_.x[o][d] - p_.x[i][d]);
-              if (r2 < cut * cut) emit(static_cast<std::uint32_t>(i), o);
-            }
-          }
+  // The pairs in their deterministic order, by (first particle, second particle) in (bin, id) order, the
+  // same on any number of ranks: every particle, owned or ghost, in that order takes the partners that come
+  // after it (a pair of two ghosts belongs to other ranks), sorted among themselves. Owned particles are
+  // in that order in memory, so the contact loop walks it forwards.
+  pairs_.clear();
+  const Int plane = nb[0] * nb[1];
+  for (const std::uint32_t i : seq_) {
+    const bool owned_i = i < n;
+    const Int ci = static_cast<Int>(cell_of_[i]);
+    const Int c[3] = {ci % nb[0], (ci / nb[0]) % nb[1], ci / plane};
+    const Real xi = p_.x[i][0], yi = p_.x[i][1], zi = p_.x[i][2], ri = 0.5 * p_.d[i];
+    const std::uint32_t rk = rank_[i];
+    const size_t first = pairs_.size();
+    for (Int k = std::max<Int>(0, c[2] - 1); k <= std::min<Int>(nb[2] - 1, c[2] + 1); ++k)
+      for (Int j = std::max<Int>(0, c[1] - 1); j <= std::min<Int>(nb[1] - 1, c[1] + 1); ++j) {
+        const Int row = (k * nb[1] + j) * nb[0];
+        const std::uint32_t q0 = cell_head_[row + std::max<Int>(0, c[0] - 1)];
+        const std::uint32_t q1 = cell_head_[row + std::min<Int>(nb[0] - 1, c[0] + 1) + 1];
+        for (std::uint32_t q = q0; q < q1; ++q) {  // the three cells along x are contiguous
+          const Near& o = near_[q];
+          if (o.rank <= rk || (!owned_i && o.index >= n)) continue;
+          const Real cut = ri + o.r + skin_;
+          const Real dx = o.x - xi, dy = o.y - yi, dz = o.z - zi;
+          if (dx * dx + dy * dy + dz * dz < cut * cut) pairs_.push_back(Pair{i, o.index, 0, {0, 0, 0}});
+        }
+      }
+    // this particle's partners (a handful) in order: insertion sort
+    for (size_t a = first + 1; a < pairs_.size(); ++a)
+      for (size_t b = a; b > first && rank_[pairs_[b].b] < rank_[pairs_[b - 1].b]; --b) std::swap(pairs_[b], pairs_[b - 1]);
+    for (size_t a = first; a < pairs_.size(); ++a) {
+      Pair& q = pairs_[a];
+      const Real ma = p_.m[q.a], mb = p_.m[q.b];
+      q.sq = std::sqrt(ma * mb / (ma + mb));
+      q.s = pair_spring(q.a, q.b);
     }
-  };
-  size_t count = 0;
-  scan([&](std::uint32_t, std::uint32_t) { ++count; });
-  std::vector<Pair>().swap(pairs_);
-  pairs_.reserve(count);
-  scan([&](std::uint32_t i, std::uint32_t o) {
-    const bool i_first = before(i, o);
-    const std::uint32_t a = i_first ? i : o, b = i_first ? o : i;
-    const Real ma = p_.m[a], mb = p_.m[b];
-    pairs_.push_back(Pair{a, b, std::sqrt(ma * mb / (ma + mb)), pair_spring(i, o)});
-  });
-  // Deterministic order: by (first particle, second particle) in (bin, id) order, the same on any
-  // number of ranks; owned particles are already in that order, so the loop walks memory forwards.
-  std::sort(pairs_.begin(), pairs_.end(),
-            [&](const Pair& x, const Pair& y) { return x.a != y.a ? before(x.a, y.a) : before(x.b, y.b); });
+  }
   // Wall contacts: owned particles (already in (bin, id) order) within the skin of a wall, by face.
   wp_.clear();
   wf_.clear();
@@ -342,7 +351,7 @@ void DemSolver::build_lists() {
       wf_.push_back(static_cast<std::uint8_t>(f));
       ws_.push_back(spring_of(i, particles::wall_partner(f)));
     }
-  memos_.clear();
+  memos_.reset();
   std::copy(p_.x.begin(), p_.x.begin() + n, p_.xb.begin());
 }
 
@@ -506,8 +515,11 @@ long long DemSolver::count_overlaps(Real fraction, const std::function<bool(part
 }
 
 size_t DemSolver::bytes() const {
-  return p_.bytes() + pairs_.capacity() * sizeof(Pair) + wp_.capacity() * 4 + ws_.capacity() * sizeof(Vec3) +
-         wf_.capacity();
+  size_t b = p_.bytes() + pairs_.capacity() * sizeof(Pair) + wp_.capacity() * 4 + ws_.capacity() * sizeof(Vec3) +
+             wf_.capacity() + key_.capacity() * 8 + near_.capacity() * sizeof(Near);
+  for (const auto* v : {&seq_, &rank_, &cell_head_, &cell_fill_, &cell_of_}) b += v->capacity() * 4;
+  for (const auto* m : {&memos_, &memo_scratch_}) b += m->start.capacity() * 4 + m->e.capacity() * sizeof(particles::ContactMemo);
+  return b;
 }
 
 }  // namespace cfddem::dem

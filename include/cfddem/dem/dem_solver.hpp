@@ -92,6 +92,7 @@ class DemSolver {
   // once_when_staying: a contact of two owned particles that both stay on this rank is kept by its first
   // particle only (a rebuild's history, half the memory; build_lists looks on both sides).
   particles::ContactMemos memos(bool once_when_staying) const;
+  void collect_memos(bool once_when_staying, particles::ContactMemos& m) const;  // into m, reusing its memory
   void rebuild();
   size_t redistribute();  // drop leavers, migrate, sort, halo, lists; returns particles sent (collective)
   // Permutation putting the owned particles in (bin, id) order; empty when they already are.
@@ -102,6 +103,8 @@ class DemSolver {
   bool before(std::uint32_t a, std::uint32_t b) const {
     return key_[a] != key_[b] ? key_[a] < key_[b] : p_.id[a] < p_.id[b];
   }
+  // seq_: every particle (owned and ghost) in (bin, id) order; rank_[i]: particle i's place in it.
+  void rank_order(size_t n, size_t all);
   void build_lists();
   void check_domain();  // collective: removes particles past open faces, stops on ones past walls
   void compute_forces(Real dt);
@@ -115,7 +118,7 @@ class DemSolver {
   DemParams par_;
   particles::ParticleStore p_;
   comm::HaloPlan halo_;
-  particles::ContactMemos memos_;
+  particles::ContactMemos memos_, memo_scratch_;
   Real skin_ = 0, width_ = 0, d_max_ = 0;
   // particle pairs within the cutoff (local indices, a first in (bin, id) order) and wall contacts
   struct Pair {
@@ -125,6 +128,13 @@ class DemSolver {
   };
   std::vector<Pair> pairs_;
   std::vector<std::uint64_t> key_;  // bin of each particle (owned and ghost) at the last rebuild
+  // The neighbour search's work arrays, kept from one rebuild to the next (no allocation per rebuild).
+  struct Near {  // a particle's copy in its cell's slice of near_
+    Real x, y, z, r;
+    std::uint32_t rank, index;
+  };
+  std::vector<std::uint32_t> seq_, rank_, cell_head_, cell_fill_, cell_of_;
+  std::vector<Near> near_;
   std::vector<std::uint32_t> wp_;
   std::vector<std::uint8_t> wf_;
   std::vector<Vec3> ws_;

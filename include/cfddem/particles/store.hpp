@@ -145,6 +145,10 @@ struct ContactMemos {
     std::vector<std::uint32_t>{0}.swap(start);
     std::vector<ContactMemo>{}.swap(e);
   }
+  void reset() {  // empty, keeping the memory for the next use
+    start.assign(1, 0);
+    e.clear();
+  }
 };
 // Partner code of wall face f (0..5): below every particle id.
 inline constexpr Id wall_partner(int face) { return -1 - face; }
