@@ -1,6 +1,7 @@
 #include "cfddem/coupling/coupler.hpp"
 
 #include <cmath>
+#include <optional>
 
 #include "cfddem/core/error.hpp"
 #include "cfddem/core/log.hpp"
@@ -49,6 +50,37 @@ struct DofArray {
   void* a_ = nullptr;
 };
 
+using Layout = Coupler::Layout;
+
+Layout layout_of(DM da) {
+  PetscInt x, y, z, m, n, p;
+  CFD_PETSC(DMDAGetGhostCorners(da, &x, &y, &z, &m, &n, &p));
+  return Layout{{x, y, z}, m, static_cast<std::ptrdiff_t>(m) * n};
+}
+
+// A local vector's values for the length of a scope.
+class Raw {
+ public:
+  Raw(Vec v, bool read_only) : v_(v), ro_(read_only) {
+    if (ro_) CFD_PETSC(VecGetArrayRead(v_, const_cast<const PetscScalar**>(&a_)));
+    else CFD_PETSC(VecGetArray(v_, &a_));
+  }
+  ~Raw() {
+    if (ro_) VecRestoreArrayRead(v_, const_cast<const PetscScalar**>(&a_));
+    else VecRestoreArray(v_, &a_);
+  }
+  Raw(const Raw&) = delete;
+  Raw& operator=(const Raw&) = delete;
+  PetscScalar* data() const { return a_; }
+  PetscScalar& operator[](std::ptrdiff_t i) const { return a_[i]; }
+
+ private:
+  Vec v_;
+  bool ro_;
+  PetscScalar* a_ = nullptr;
+};
+
+
 }  // namespace
 
 Coupler::Coupler(gas::GasSolver& gas, dem::DemSolver& dem, const config::CaseConfig& cfg)
@@ -73,6 +105,8 @@ Coupler::Coupler(gas::GasSolver& gas, dem::DemSolver& dem, const config::CaseCon
                               "the coupling's ghost layers", cfg.file.c_str(), dem.skin(), g.h()[d], "xyz"[d]));
   if (g.ghosts() < grid::Grid::kCoupledGhosts) throw Error("coupling: the grid needs kCoupledGhosts ghost layers");
   if (heat_ && !p.thermal()) throw Error("coupling: heat transfer needs particle temperatures");
+  cells_ = layout_of(g.da());
+  faces_ = layout_of(g.fda());
   CFD_PETSC(DMDACreateCompatibleDMDA(g.da(), 3, &cda_));
   CFD_PETSC(DMDACreateCompatibleDMDA(g.fda(), 6, &fda6_));
   CFD_PETSC(DMCreateLocalVector(cda_, &cl_));
@@ -131,26 +165,38 @@ void Coupler::update_stencils() {
   for (size_t i = 0; i < p.n_owned(); ++i) stencils_[i] = stencil(p.x[i]);
 }
 
+
+// Calls f(index, weight) over the product of the axis weights a in layout L, x fastest.
 template <class F>
-static void for_cells(const AxisWeights* a, F&& f) {
+static void for_cells(const AxisWeights* a, const Layout& L, F&& f) {
+  const std::ptrdiff_t base = L.at(a[0].first, a[1].first, a[2].first);
   for (int k = 0; k < a[2].count; ++k)
-    for (int j = 0; j < a[1].count; ++j)
-      for (int i = 0; i < a[0].count; ++i)
-        f(Int3{a[0].first + i, a[1].first + j, a[2].first + k}, a[0].w[i] * a[1].w[j] * a[2].w[k]);
+    for (int j = 0; j < a[1].count; ++j) {
+      const std::ptrdiff_t row = base + k * L.sz + j * L.sy;
+      for (int i = 0; i < a[0].count; ++i) f(row + i, a[0].w[i] * a[1].w[j] * a[2].w[k]);
+    }
 }
-// Faces of component c: face weights along c, cell weights across.
+// Faces of component c: face weights along c, cell weights across; f(face index, cell index, weight), the
+// cell index in the cell layout C being the cell above the face along c.
 template <class F>
-static void for_faces(const AxisWeights* cell, const AxisWeights* face, int c, F&& f) {
-  AxisWeights a[3] = {cell[0], cell[1], cell[2]};
-  a[c] = face[c];
-  for_cells(a, f);
+static void for_faces(const AxisWeights* cell, const AxisWeights* face, int c, const Layout& L, const Layout& C, F&& f) {
+  const AxisWeights* a[3] = {&cell[0], &cell[1], &cell[2]};
+  a[c] = &face[c];
+  const std::ptrdiff_t base = L.at(a[0]->first, a[1]->first, a[2]->first), cbase = C.at(a[0]->first, a[1]->first, a[2]->first);
+  for (int k = 0; k < a[2]->count; ++k)
+    for (int j = 0; j < a[1]->count; ++j) {
+      const std::ptrdiff_t row = base + k * L.sz + j * L.sy, crow = cbase + k * C.sz + j * C.sy;
+      for (int i = 0; i < a[0]->count; ++i) f(row + i, crow + i, a[0]->w[i] * a[1]->w[j] * a[2]->w[k]);
+    }
 }
 
-// The pressure gradient at a particle: the face differences (update_grad_p) interpolated like the velocity.
-template <class A>
-static Vec3 grad_p(const AxisWeights* cell, const AxisWeights* face, A& gp_faces) {
+// The pressure gradient at a particle: the face differences (update_grad_p, 3 dof per face) interpolated
+// like the velocity.
+static Vec3 grad_p(const AxisWeights* cell, const AxisWeights* face, const Layout& F, const Layout& C,
+                   const PetscScalar* gp_faces) {
   Vec3 gp{0, 0, 0};
-  for (int c = 0; c < 3; ++c) for_faces(cell, face, c, [&](const Int3& f, Real w) { gp[c] += w * gp_faces(f, c); });
+  for (int c = 0; c < 3; ++c)
+    for_faces(cell, face, c, F, C, [&](std::ptrdiff_t f, std::ptrdiff_t, Real w) { gp[c] += w * gp_faces[3 * f + c]; });
   return gp;
 }
 
@@ -161,28 +207,28 @@ static Vec3 grad_p(const AxisWeights* cell, const AxisWeights* face, A& gp_faces
 // a blend with the slower gas above; in a uniform bed the weights are w_f. The gas is given the same
 // weights (deposit), so what the particle receives it still loses to round-off.
 template <class F>
-static void for_velocity_faces(const AxisWeights* cell, const AxisWeights* face, int c, const grid::Array3& eps, Real e,
-                               F&& f) {
-  for_faces(cell, face, c, [&](const Int3& x, Real w) {
-    f(x, w * 0.5 * (eps.at(x) + eps.at(grid::shift(x, c, -1))) / e);
+static void for_velocity_faces(const AxisWeights* cell, const AxisWeights* face, int c, const Layout& L,
+                               const Layout& C, const PetscScalar* eps, Real e, F&& f) {
+  const std::ptrdiff_t below = C.stride(c);
+  for_faces(cell, face, c, L, C, [&](std::ptrdiff_t x, std::ptrdiff_t cx, Real w) {
+    f(x, w * 0.5 * (eps[cx] + eps[cx - below]) / e);
   });
 }
 
 // The velocity faces of one particle and component with their weights w_f eps_f / e, gathered once so that
 // the interpolation and the deposit of K in deposit() do not compute them twice.
 struct VelocityFaces {
-  Int3 face[36];  // at most 4 faces along c times 3 x 3 cells across
+  std::ptrdiff_t face[36];  // at most 4 faces along c times 3 x 3 cells across
   Real w[36];
   int n = 0;
 };
-static VelocityFaces velocity_faces(const AxisWeights* cell, const AxisWeights* face, int c, const grid::Array3& eps,
-                                    Real e) {
-  VelocityFaces v;
-  for_velocity_faces(cell, face, c, eps, e, [&](const Int3& f, Real w) {
+static void velocity_faces(const AxisWeights* cell, const AxisWeights* face, int c, const Layout& L, const Layout& C,
+                           const PetscScalar* eps, Real e, VelocityFaces& v) {
+  v.n = 0;
+  for_velocity_faces(cell, face, c, L, C, eps, e, [&](std::ptrdiff_t f, Real w) {
     v.face[v.n] = f;
     v.w[v.n++] = w;
   });
-  return v;
 }
 
 // dp/dx_c on the interior faces of component c, with their ghosts: once per face rather than once per
@@ -217,10 +263,10 @@ void Coupler::deposit_volume() {
   update_stencils();
   CFD_PETSC(VecSet(cl_, 0));
   {
-    DofArray a(cda_, cl_, false);
+    const Raw a(cl_, false);
     for (size_t i = 0; i < p.n_owned(); ++i) {
       const Real V = particles::sphere_volume(p.d[i]);
-      for_cells(stencils_[i].cell, [&](const Int3& c, Real w) { a(c, 0) += w * V; });
+      for_cells(stencils_[i].cell, cells_, [&](std::ptrdiff_t c, Real w) { a[3 * c] += w * V; });
     }
   }
   reduce_cells(cl_, cg_);
@@ -251,28 +297,29 @@ void Coupler::deposit(Real dt) {
   CFD_PETSC(VecSet(cl_, 0));
   CFD_PETSC(VecSet(fl_, 0));
   {
-    DofArray ca(cda_, cl_, false), fa(fda6_, fl_, false);
-    grid::Array3 eps(g.da(), gas_.eps().l, true), rho(g.da(), gas_.rho().l, true);
-    std::unique_ptr<DofArray> gpf;
-    if (with_gp) gpf = std::make_unique<DofArray>(fda3_, gpl_, true);
-    std::unique_ptr<grid::Array3> T, U[3];
-    if (gas_.energy()) T = std::make_unique<grid::Array3>(g.da(), gas_.T().l, true);
-    for (int c = 0; c < 3; ++c) U[c] = std::make_unique<grid::Array3>(g.fda(), gas_.u(c).l, true);
+    const Raw ca(cl_, false), fa(fl_, false), eps(gas_.eps().l, true), rho(gas_.rho().l, true);
+    std::optional<Raw> gpf_raw, T_raw;
+    if (with_gp) gpf_raw.emplace(gpl_, true);
+    if (gas_.energy()) T_raw.emplace(gas_.T().l, true);
+    const PetscScalar* gpf = gpf_raw ? gpf_raw->data() : nullptr;
+    const PetscScalar* T = T_raw ? T_raw->data() : nullptr;
+    const Raw U[3] = {{gas_.u(0).l, true}, {gas_.u(1).l, true}, {gas_.u(2).l, true}};
+    const Real T_uniform = gas_.uniform_T();
     for (size_t i = 0; i < n; ++i) {
       const Stencil& s = stencils_[i];
       const Real V = particles::sphere_volume(p.d[i]);
       Real e = 0, r = 0, Tg = 0;
-      for_cells(s.cell, [&](const Int3& c, Real w) {
-        e += w * eps.at(c);
-        r += w * rho.at(c);
-        Tg += w * (T ? T->at(c) : gas_.uniform_T());
+      for_cells(s.cell, cells_, [&](std::ptrdiff_t c, Real w) {
+        e += w * eps[c];
+        r += w * rho[c];
+        Tg += w * (T ? T[c] : T_uniform);
       });
       e_[i] = e;
       VelocityFaces vf[3];
       Vec3 u{0, 0, 0};
       for (int c = 0; c < 3; ++c) {
-        vf[c] = velocity_faces(s.cell, s.face, c, eps, e);
-        for (int k = 0; k < vf[c].n; ++k) u[c] += vf[c].w[k] * U[c]->at(vf[c].face[k]);
+        velocity_faces(s.cell, s.face, c, faces_, cells_, eps.data(), e, vf[c]);
+        for (int k = 0; k < vf[c].n; ++k) u[c] += vf[c].w[k] * U[c][vf[c].face[k]];
       }
       Real slip2 = 0;
       for (int c = 0; c < 3; ++c) slip2 += (u[c] - p.v[i][c]) * (u[c] - p.v[i][c]);
@@ -288,7 +335,7 @@ void Coupler::deposit(Real dt) {
           if (acc_dt_ > 0)
             for (int c = 0; c < 3; ++c) a[c] = p.fn[i][c] / (p.m[i] * acc_dt_);
           if (gpf) {
-            const Vec3 gp = grad_p(s.cell, s.face, *gpf);
+            const Vec3 gp = grad_p(s.cell, s.face, faces_, cells_, gpf);
             for (int c = 0; c < 3; ++c) a[c] -= V * gp[c] / p.m[i];
           }
           const Real phi = lag(k * dt / p.m[i], dt);
@@ -299,8 +346,9 @@ void Coupler::deposit(Real dt) {
         // The particle gets ce (sum_f w'_f u_f - v*) with w'_f = w_f eps_f / e: face f loses w'_f ce u_f and
         // w_f ce v*.
         for (int c = 0; c < 3; ++c) {
-          for (int k = 0; k < vf[c].n; ++k) fa(vf[c].face[k], 2 * c) += vf[c].w[k] * ce;
-          for_faces(s.cell, s.face, c, [&](const Int3& f, Real w) { fa(f, 2 * c + 1) += w * ce * vr[c]; });
+          for (int k = 0; k < vf[c].n; ++k) fa[6 * vf[c].face[k] + 2 * c] += vf[c].w[k] * ce;
+          for_faces(s.cell, s.face, c, faces_, cells_,
+                    [&](std::ptrdiff_t f, std::ptrdiff_t, Real w) { fa[6 * f + 2 * c + 1] += w * ce * vr[c]; });
         }
       }
       if (heat_) {
@@ -308,9 +356,9 @@ void Coupler::deposit(Real dt) {
         const Real hA = gunn_nusselt(e, re, prn) * kg / p.d[i] * M_PI * p.d[i] * p.d[i];
         const Real he = effective(hA, p.m[i] * p.cp[i], dt);
         h_eff_[i] = he;
-        for_cells(s.cell, [&](const Int3& c, Real w) {
-          ca(c, 1) += w * he;
-          ca(c, 2) += w * he * p.T[i];
+        for_cells(s.cell, cells_, [&](std::ptrdiff_t c, Real w) {
+          ca[3 * c + 1] += w * he;
+          ca[3 * c + 2] += w * he * p.T[i];
         });
       }
     }
@@ -348,21 +396,23 @@ void Coupler::exchange(Real dt) {
   totals_ = ExchangeTotals{};
   const bool with_gp = cfg_.coupling.pressure_force && p.coupled();
   if (with_gp) update_grad_p();
-  std::unique_ptr<DofArray> gpf;
-  if (with_gp) gpf = std::make_unique<DofArray>(fda3_, gpl_, true);
-  std::unique_ptr<grid::Array3> T, U[3];
-  if (heat_) T = std::make_unique<grid::Array3>(g.da(), gas_.T().l, true);
-  for (int c = 0; c < 3; ++c) U[c] = std::make_unique<grid::Array3>(g.fda(), gas_.u(c).l, true);
-  grid::Array3 eps(g.da(), gas_.eps().l, true);
+  std::optional<Raw> gpf_raw, T_raw;
+  if (with_gp) gpf_raw.emplace(gpl_, true);
+  if (heat_) T_raw.emplace(gas_.T().l, true);
+  const PetscScalar* gpf = gpf_raw ? gpf_raw->data() : nullptr;
+  const PetscScalar* T = T_raw ? T_raw->data() : nullptr;
+  const Raw U[3] = {{gas_.u(0).l, true}, {gas_.u(1).l, true}, {gas_.u(2).l, true}};
+  const Raw eps(gas_.eps().l, true);
   double loc[7] = {0, 0, 0, 0, 0, 0, 0};
   for (size_t i = 0; i < n; ++i) {
     const Stencil& s = stencils_[i];
     const Real V = particles::sphere_volume(p.d[i]);
     Vec3 F{0, 0, 0};
-    const Vec3 gp = gpf ? grad_p(s.cell, s.face, *gpf) : Vec3{0, 0, 0};
+    const Vec3 gp = gpf ? grad_p(s.cell, s.face, faces_, cells_, gpf) : Vec3{0, 0, 0};
     for (int c = 0; c < 3; ++c) {
       Real u = 0;
-      for_velocity_faces(s.cell, s.face, c, eps, e_[i], [&](const Int3& f, Real w) { u += w * U[c]->at(f); });
+      for_velocity_faces(s.cell, s.face, c, faces_, cells_, eps.data(), e_[i],
+                         [&](std::ptrdiff_t f, Real w) { u += w * U[c][f]; });
       const Real fd = c_eff_[i] * (u - v_ref_[i][c]);
       const Real fp = -V * gp[c];
       F[c] = fd + fp;
@@ -375,7 +425,7 @@ void Coupler::exchange(Real dt) {
     }
     if (heat_) {
       Real Tg = 0;
-      for_cells(s.cell, [&](const Int3& c, Real w) { Tg += w * T->at(c); });
+      for_cells(s.cell, cells_, [&](std::ptrdiff_t c, Real w) { Tg += w * T[c]; });
       const Real q = dt * h_eff_[i] * (Tg - p.T[i]);
       p.T[i] += q / (p.m[i] * p.cp[i]);
       loc[6] += q;

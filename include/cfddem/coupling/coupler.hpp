@@ -59,6 +59,16 @@ class Coupler {
   void save(RunState& state) const;
   void load(const RunState& state);
 
+  // The particle loops index the ghosted local arrays flat: (i, j, k) is at (k - k0) sz + (j - j0) sy +
+  // (i - i0), times the dof, one multiply-add rather than PETSc's pointer-to-pointer arrays (three
+  // dependent loads per value).
+  struct Layout {
+    Int3 lo{0, 0, 0};
+    std::ptrdiff_t sy = 0, sz = 0;
+    std::ptrdiff_t at(Int i, Int j, Int k) const { return (k - lo[2]) * sz + (j - lo[1]) * sy + (i - lo[0]); }
+    std::ptrdiff_t stride(int d) const { return d == 0 ? 1 : d == 1 ? sy : sz; }
+  };
+
  private:
   struct Stencil {
     AxisWeights cell[3];  // cell weights per axis
@@ -75,6 +85,7 @@ class Coupler {
   Kernel kernel_;
   DragLaw drag_;
   bool heat_;
+  Layout cells_, faces_;  // of the cell DMDAs (da, cda_) and of the face DMDAs (fda, fda6_, fda3_)
   DM cda_ = nullptr, fda6_ = nullptr;  // cell deposits (volume, H, Q) and face deposits (K, f per component)
   Vec cl_ = nullptr, cg_ = nullptr, fl_ = nullptr, fg_ = nullptr;
   DM fda3_ = nullptr;                  // face pressure gradient, 3 components (pressure_force only)
