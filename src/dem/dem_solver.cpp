@@ -187,8 +187,8 @@ void DemSolver::rebuild() {
 void DemSolver::order_keys(size_t count) {
   // Bins of the whole domain, the same on every rank count: (bin, id) orders particles and contacts.
   const Vec3 lo = dec_.domain_lo(), hi = dec_.domain_hi();
-  std::uint64_t nb[3];
-  Real inv[3];
+  std::uint64_t* nb = bin_count_;
+  Real* inv = bin_inv_;
   for (int d = 0; d < 3; ++d) {
     nb[d] = static_cast<std::uint64_t>(std::clamp<Real>(std::floor((hi[d] - lo[d]) / width_), 1, 1 << 20));
     inv[d] = nb[d] / (hi[d] - lo[d]);
@@ -246,36 +246,61 @@ void DemSolver::build_lists() {
   const size_t n = p_.n_owned(), all = p_.size();
   order_keys(all);
   rank_order(n, all);
-  // Cell lists over this rank's box plus the halo; cells at least as wide as the pair cutoff.
-  const Vec3 blo = dec_.lo(dec_.rank()), bhi = dec_.hi(dec_.rank());
-  Vec3 lo;
-  Int3 nb;
-  Vec3 inv;
-  Vec3 len;
+  // Cell lists over this rank's box plus the halo, cells at least as wide as the pair cutoff: the ordering
+  // bins themselves where they are few enough (at most twice as many as particles, or 4096). The (bin, id)
+  // order then follows the cells, z slowest, and a particle finds its later partners in its own cell and
+  // the 13 cells after it (half the stencil).
+  const Vec3 blo = dec_.lo(dec_.rank()), bhi = dec_.hi(dec_.rank()), dlo = dec_.domain_lo();
+  Int3 nb, bin0;
+  double cells = 1;
   for (int d = 0; d < 3; ++d) {
-    lo[d] = blo[d] - width_;
-    len[d] = bhi[d] - blo[d] + 2 * width_;
-    nb[d] = std::max<Int>(1, static_cast<Int>(len[d] / width_));
+    auto bin = [&](Real x) {
+      return static_cast<Int>(std::clamp<Real>(std::floor((x - dlo[d]) * bin_inv_[d]), 0, bin_count_[d] - 1));
+    };
+    bin0[d] = bin(blo[d] - width_);
+    nb[d] = bin(bhi[d] + width_) - bin0[d] + 1;
+    cells *= nb[d];
   }
-  // A few particles in a big box (a settling test) would get far more cells than particles: widen the
-  // cells evenly until there are at most twice as many as particles (and at least 4096 allowed).
-  const double cells = static_cast<double>(nb[0]) * nb[1] * nb[2], limit = std::max(4096.0, 2.0 * all);
-  if (cells > limit) {
-    const double s = std::cbrt(cells / limit);
-    for (int d = 0; d < 3; ++d) nb[d] = std::max<Int>(1, static_cast<Int>(nb[d] / s));
+  const double limit = std::max(4096.0, 2.0 * all);
+  bool half = cells <= limit;
+  cell_of_.resize(all);
+  if (half)
+    for (size_t i = 0; i < all && half; ++i) {
+      std::uint64_t key = key_[i];
+      Int c[3];
+      for (int d = 0; d < 3; ++d) {
+        c[d] = static_cast<Int>(key % bin_count_[d]) - bin0[d];
+        key /= bin_count_[d];
+        half = half && c[d] >= 0 && c[d] < nb[d];  // else (never seen) the full stencil below
+      }
+      cell_of_[i] = static_cast<std::uint32_t>((c[2] * nb[1] + c[1]) * nb[0] + c[0]);
+    }
+  if (!half) {
+    // A few particles in a big box (a settling test) would get far more cells than particles: cells of the
+    // box plus halo, widened evenly to the limit, searched in full.
+    Vec3 lo, len, inv;
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = blo[d] - width_;
+      len[d] = bhi[d] - blo[d] + 2 * width_;
+      nb[d] = std::max<Int>(1, static_cast<Int>(len[d] / width_));
+    }
+    const double coarse = static_cast<double>(nb[0]) * nb[1] * nb[2];
+    if (coarse > limit) {
+      const double s = std::cbrt(coarse / limit);
+      for (int d = 0; d < 3; ++d) nb[d] = std::max<Int>(1, static_cast<Int>(nb[d] / s));
+    }
+    for (int d = 0; d < 3; ++d) inv[d] = nb[d] / len[d];
+    for (size_t i = 0; i < all; ++i) {
+      Int c[3];
+      for (int d = 0; d < 3; ++d) c[d] = std::clamp<Int>(static_cast<Int>((p_.x[i][d] - lo[d]) * inv[d]), 0, nb[d] - 1);
+      cell_of_[i] = static_cast<std::uint32_t>((c[2] * nb[1] + c[1]) * nb[0] + c[0]);
+    }
   }
-  for (int d = 0; d < 3; ++d) inv[d] = nb[d] / len[d];
   // Counting sort into the cells; each cell's particles are then contiguous copies (position, radius, rank
   // in (bin, id) order, index), so the search below streams through memory.
   const size_t ncell = static_cast<size_t>(nb[0]) * nb[1] * nb[2];
   cell_head_.assign(ncell + 1, 0);
-  cell_of_.resize(all);
-  for (size_t i = 0; i < all; ++i) {
-    Int c[3];
-    for (int d = 0; d < 3; ++d) c[d] = std::clamp<Int>(static_cast<Int>((p_.x[i][d] - lo[d]) * inv[d]), 0, nb[d] - 1);
-    cell_of_[i] = static_cast<std::uint32_t>((c[2] * nb[1] + c[1]) * nb[0] + c[0]);
-    ++cell_head_[cell_of_[i] + 1];
-  }
+  for (size_t i = 0; i < all; ++i) ++cell_head_[cell_of_[i] + 1];
   std::partial_sum(cell_head_.begin(), cell_head_.end(), cell_head_.begin());
   cell_fill_.assign(cell_head_.begin(), cell_head_.end() - 1);
   near_.resize(all);
@@ -316,10 +341,10 @@ void DemSolver::build_lists() {
     const Real xi = p_.x[i][0], yi = p_.x[i][1], zi = p_.x[i][2], ri = 0.5 * p_.d[i];
     const std::uint32_t rk = rank_[i];
     const size_t first = pairs_.size();
-    for (Int k = std::max<Int>(0, c[2] - 1); k <= std::min<Int>(nb[2] - 1, c[2] + 1); ++k)
-      for (Int j = std::max<Int>(0, c[1] - 1); j <= std::min<Int>(nb[1] - 1, c[1] + 1); ++j) {
+    for (Int k = std::max<Int>(0, c[2] - (half ? 0 : 1)); k <= std::min<Int>(nb[2] - 1, c[2] + 1); ++k)
+      for (Int j = std::max<Int>(0, c[1] - (half && k == c[2] ? 0 : 1)); j <= std::min<Int>(nb[1] - 1, c[1] + 1); ++j) {
         const Int row = (k * nb[1] + j) * nb[0];
-        const std::uint32_t q0 = cell_head_[row + std::max<Int>(0, c[0] - 1)];
+        const std::uint32_t q0 = cell_head_[row + std::max<Int>(0, c[0] - (half && k == c[2] && j == c[1] ? 0 : 1))];
         const std::uint32_t q1 = cell_head_[row + std::min<Int>(nb[0] - 1, c[0] + 1) + 1];
         for (std::uint32_t q = q0; q < q1; ++q) {  // the three cells along x are contiguous
           const Near& o = near_[q];

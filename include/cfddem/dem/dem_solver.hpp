@@ -128,6 +128,8 @@ class DemSolver {
   };
   std::vector<Pair> pairs_;
   std::vector<std::uint64_t> key_;  // bin of each particle (owned and ghost) at the last rebuild
+  std::uint64_t bin_count_[3] = {1, 1, 1};  // the bins of the whole domain (order_keys)
+  Real bin_inv_[3] = {0, 0, 0};             // bins per metre
   // The neighbour search's work arrays, kept from one rebuild to the next (no allocation per rebuild).
   struct Near {  // a particle's copy in its cell's slice of near_
     Real x, y, z, r;
