@@ -163,7 +163,7 @@ void GasSolver::load(PetscViewer v, Real t, Int step) {
 
 void GasSolver::fill_scalar_ghosts(grid::Field& fld, bool temperature) {
   Array3 a(g_.da(), fld.l);
-  const grid::IndexBox& gb = g_.ghosted();
+  const grid::IndexBox& gb = g_.work();
   const Int3& n = g_.cells();
   for (int d = 0; d < 3; ++d) {
     for (int side = 0; side < 2; ++side) {
@@ -191,7 +191,7 @@ void GasSolver::fill_scalar_ghosts(grid::Field& fld, bool temperature) {
 }
 
 void GasSolver::fill_velocity_ghosts() {
-  const grid::IndexBox& gb = g_.ghosted();
+  const grid::IndexBox& gb = g_.work();
   const Int3& n = g_.cells();
   for (int c = 0; c < 3; ++c) {
     Array3 a(g_.fda(), u_[c].l);
@@ -320,13 +320,13 @@ void GasSolver::update_density() {
   Array3 rho(g_.da(), rho_.l), p(g_.da(), p_.l, true);
   std::unique_ptr<Array3> T;
   if (energy_) T = std::make_unique<Array3>(g_.da(), T_.l, true);
-  for_box(g_.ghosted(), [&](const Int3& c) { rho.at(c) = props_.density(p.at(c), T ? T->at(c) : T0_); });
+  for_box(g_.work(), [&](const Int3& c) { rho.at(c) = props_.density(p.at(c), T ? T->at(c) : T0_); });
 }
 
 // eps rho of the completed step, the old mass of the next step's continuity residual.
 void GasSolver::store_old_mass() {
   Array3 m(g_.da(), m_old_.l), rho(g_.da(), rho_.l, true), eps(g_.da(), eps_.l, true);
-  for_box(g_.ghosted(), [&](const Int3& c) { m.at(c) = eps.at(c) * rho.at(c); });
+  for_box(g_.work(), [&](const Int3& c) { m.at(c) = eps.at(c) * rho.at(c); });
 }
 
 void GasSolver::update_properties() {
@@ -334,11 +334,11 @@ void GasSolver::update_properties() {
   Array3 T(g_.da(), T_.l, true);
   if (mu_.allocated()) {
     Array3 mu(g_.da(), mu_.l);
-    for_box(g_.ghosted(), [&](const Int3& c) { mu.at(c) = props_.mu(T.at(c)); });
+    for_box(g_.work(), [&](const Int3& c) { mu.at(c) = props_.mu(T.at(c)); });
   }
   if (kc_.allocated()) {
     Array3 k(g_.da(), kc_.l);
-    for_box(g_.ghosted(), [&](const Int3& c) { k.at(c) = props_.k(T.at(c)); });
+    for_box(g_.work(), [&](const Int3& c) { k.at(c) = props_.k(T.at(c)); });
   }
 }
 
@@ -347,7 +347,7 @@ void GasSolver::update_properties() {
 // ---------------------------------------------------------------------------------------------------
 
 void GasSolver::compute_mass_fluxes() {
-  const grid::IndexBox& gb = g_.ghosted();
+  const grid::IndexBox& gb = g_.work();
   const Int3& n = g_.cells();
   Array3 rho(g_.da(), rho_.l, true), eps(g_.da(), eps_.l, true), p(g_.da(), p_.l, true);
   std::unique_ptr<Array3> T;
@@ -723,7 +723,7 @@ void GasSolver::update_porous_drag() {
   std::unique_ptr<Array3> mu, U[3];
   if (mu_.allocated()) mu = std::make_unique<Array3>(g_.da(), mu_.l, true);
   for (int c = 0; c < 3; ++c) U[c] = std::make_unique<Array3>(g_.fda(), u_[c].l, true);
-  const grid::IndexBox& gb = g_.ghosted();
+  const grid::IndexBox& gb = g_.work();
   grid::IndexBox r = gb;
   for (int d = 0; d < 3; ++d) r.hi[d] -= 1;  // the high face of each cell must be in the local array
   for_box(r, [&](const Int3& x) {
