@@ -336,10 +336,10 @@ RunSummary Simulation::run(Real t_stop) {
   MPI_Comm_size(comm_, &size);
   if (opt_.progress) {
     const Int3& n = grid_->cells();
-    log0(comm_, format("cfddem %s: %s\n  grid %d x %d x %d cells (%lld) on %d rank%s, pressure PC levels %d\n",
+    log0(comm_, format("cfddem %s: %s\n  grid %d x %d x %d cells (%lld) on %d rank%s, pressure preconditioner: %s\n",
                        CFDDEM_VERSION, cfg_.title.empty() ? cfg_.file.c_str() : cfg_.title.c_str(),
                        static_cast<int>(n[0]), static_cast<int>(n[1]), static_cast<int>(n[2]),
-                       grid_->global_cells(), size, size > 1 ? "s" : "", static_cast<int>(gas_->pressure_levels())));
+                       grid_->global_cells(), size, size > 1 ? "s" : "", gas_->pressure_pc().c_str()));
     if (dem_ && cfg_.particles.frozen) {
       log0(comm_, format("  particles: %lld, frozen in place (fixed bed)\n", dem_->stats().count));
     } else if (dem_) {

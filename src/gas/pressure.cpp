@@ -153,8 +153,28 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
   CFD_PETSC(KSPSetInitialGuessNonzero(ksp_, PETSC_FALSE));
   PC pc;
   CFD_PETSC(KSPGetPC(ksp_, &pc));
+  int size = 1;
+  MPI_Comm_size(g.comm(), &size);
   levels_ = mg_levels(g);
-  if (levels_ >= 2) {
+  // A small grid one cell across (a pseudo-2-D bed: 30 x 50, 60 x 150 cells) is cheapest to solve directly:
+  // each rank factors the whole operator (nested-dissection LU, a few hundred microseconds at 9,000 cells)
+  // once per flow step, and CG then converges in one iteration in every outer iteration. Measured with
+  // tools/bench (docs/benchmarks.md): at 9,000 cells the step costs 0.58x PCMG's on 2 ranks, at 36,000 cells
+  // about the same, and on 3-D grids of 4,000 cells already 3-8x more; hence the limit.
+  const Int3& n = g.cells();
+  const bool one_across = n[0] == 1 || n[1] == 1 || n[2] == 1;
+  direct_ = !singular && one_across && g.global_cells() <= kDirectMaxCells;
+  if (direct_) {
+    PC lu = pc;
+    if (size > 1) {
+      CFD_PETSC(PCSetType(pc, PCREDUNDANT));
+      KSP inner;
+      CFD_PETSC(PCRedundantGetKSP(pc, &inner));
+      CFD_PETSC(KSPGetPC(inner, &lu));
+    }
+    CFD_PETSC(PCSetType(lu, PCLU));
+    CFD_PETSC(PCFactorSetMatOrderingType(lu, MATORDERINGND));
+  } else if (levels_ >= 2) {
     CFD_PETSC(PCSetType(pc, PCMG));
     CFD_PETSC(PCMGSetLevels(pc, levels_, nullptr));
     CFD_PETSC(PCMGSetGalerkin(pc, PC_MG_GALERKIN_BOTH));
@@ -192,12 +212,20 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
   // all-at-once algorithm sums in a fixed order (measured bitwise run to run at 4 and 6 ranks). PETSc takes
   // the choice only from its options database, so solve() puts it there while the preconditioner is set
   // up, unless the user gave -matptap_via (the serial product knows no allatonce: one rank goes without).
-  int size = 1;
-  MPI_Comm_size(g.comm(), &size);
   PetscBool user = PETSC_FALSE;
   CFD_PETSC(PetscOptionsHasName(nullptr, nullptr, "-matptap_via", &user));
   ptap_in_order_ = size > 1 && !user;
   CFD_PETSC(KSPSetFromOptions(ksp_));
+}
+
+std::string PressureSolver::describe() const {
+  PC pc;
+  CFD_PETSC(KSPGetPC(ksp_, &pc));
+  PCType type;
+  CFD_PETSC(PCGetType(pc, &type));
+  if (direct_ && (std::string(type) == PCREDUNDANT || std::string(type) == PCLU)) return "direct (LU, nested dissection)";
+  if (std::string(type) == PCMG) return format("multigrid, %d levels", static_cast<int>(levels_));
+  return type;  // GAMG, or what -pc_type asked for
 }
 
 PressureSolver::~PressureSolver() {

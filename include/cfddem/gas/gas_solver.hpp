@@ -89,6 +89,7 @@ class GasSolver {
   // Cell-centred velocity (average of the two faces) into a 3-dof vector on grid().da3(). Collective.
   void cell_velocity(Vec out);
   Int pressure_levels() const { return psolve_->levels(); }
+  std::string pressure_pc() const { return psolve_->describe(); }
   // Local bytes held by the solver's fields.
   double field_bytes() const;
 
