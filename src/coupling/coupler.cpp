@@ -20,10 +20,16 @@ DragLaw drag_of(config::Drag d) {
   return DragLaw::None;
 }
 
+// The relaxation of m dv/dt = k (u - v) over dt: x = k dt / m and 1 - exp(-x), the latter once per particle
+// for both effective() and lag().
+struct Relaxation {
+  Real x, one_minus_exp;
+  Relaxation(Real k, Real m, Real dt) : x(k * dt / m), one_minus_exp(x < 1e-8 ? 0 : -std::expm1(-x)) {}
+};
+
 // m/dt (1 - exp(-k dt/m)): the coefficient that relaxes m dv/dt = k (u - v) exactly over dt.
-Real effective(Real k, Real m, Real dt) {
-  const Real x = k * dt / m;
-  return x < 1e-8 ? k * (1 - 0.5 * x) : m / dt * -std::expm1(-x);
+Real effective(Real k, Real m, Real dt, const Relaxation& r) {
+  return r.x < 1e-8 ? k * (1 - 0.5 * r.x) : m / dt * r.one_minus_exp;
 }
 
 // The lag of the drag's reference velocity: over a flow step dt a particle relaxes towards the gas
@@ -31,7 +37,9 @@ Real effective(Real k, Real m, Real dt) {
 // held constant: v(dt) = u + a tau + (v0 - u - a tau) e^-x. Its drag impulse is then
 // m (1 - e^-x) (u - v*) with v* = v0 + a phi and phi = dt/(1 - e^-x) - tau, which goes from dt/2 (large
 // particles) to dt (small ones).
-Real lag(Real x, Real dt) { return x < 1e-4 ? dt * (0.5 + x / 12) : dt / -std::expm1(-x) - dt / x; }
+Real lag(const Relaxation& r, Real dt) {
+  return r.x < 1e-4 ? dt * (0.5 + r.x / 12) : dt / r.one_minus_exp - dt / r.x;
+}
 
 // DMDAVecGetArrayDOF access in global indices.
 struct DofArray {
@@ -328,7 +336,8 @@ void Coupler::deposit(Real dt) {
         const Real k = drag_per_solids(drag_, e, r, mu, slip, p.d[i]) * V;
         // A fixed particle does not relax: it takes k (u - 0). A free one takes the exact relaxation over
         // the step, with its other forces as in the last flow step (the first step: gravity).
-        const Real ce = frozen ? k : effective(k, p.m[i], dt);
+        const Relaxation relax(frozen ? 0 : k, p.m[i], dt);  // (a fixed particle does not relax)
+        const Real ce = frozen ? k : effective(k, p.m[i], dt, relax);
         Vec3 vr = p.v[i];
         if (!frozen && k > 0) {
           Vec3 a = cfg_.gravity;
@@ -338,7 +347,7 @@ void Coupler::deposit(Real dt) {
             const Vec3 gp = grad_p(s.cell, s.face, faces_, cells_, gpf);
             for (int c = 0; c < 3; ++c) a[c] -= V * gp[c] / p.m[i];
           }
-          const Real phi = lag(k * dt / p.m[i], dt);
+          const Real phi = lag(relax, dt);
           for (int c = 0; c < 3; ++c) vr[c] += a[c] * phi;
         }
         c_eff_[i] = ce;
@@ -354,7 +363,8 @@ void Coupler::deposit(Real dt) {
       if (heat_) {
         const Real kg = pr.k(Tg), re = p.d[i] * e * r * slip / mu, prn = mu * pr.cfg.cp / kg;
         const Real hA = gunn_nusselt(e, re, prn) * kg / p.d[i] * M_PI * p.d[i] * p.d[i];
-        const Real he = effective(hA, p.m[i] * p.cp[i], dt);
+        const Real mc = p.m[i] * p.cp[i];
+        const Real he = effective(hA, mc, dt, Relaxation(hA, mc, dt));
         h_eff_[i] = he;
         for_cells(s.cell, cells_, [&](std::ptrdiff_t c, Real w) {
           ca[3 * c + 1] += w * he;
