@@ -209,7 +209,23 @@ std::vector<std::uint32_t> DemSolver::spatial_order() {
   std::iota(order.begin(), order.end(), 0);
   auto cmp = [&](std::uint32_t a, std::uint32_t b) { return before(a, b); };
   if (std::is_sorted(order.begin(), order.end(), cmp)) return {};
-  std::sort(order.begin(), order.end(), cmp);
+  if (n == 0) return order;
+  // Counting sort over the bins the particles occupy (their keys span this rank's box, a few per
+  // particle), then by id within a bin (a handful each); a general sort where the span is too wide.
+  const auto [lo, hi] = std::minmax_element(key_.begin(), key_.begin() + static_cast<std::ptrdiff_t>(n));
+  const std::uint64_t k0 = *lo, span = *hi - *lo + 1;
+  if (span > 4 * n + 4096) {
+    std::sort(order.begin(), order.end(), cmp);
+    return order;
+  }
+  cell_head_.assign(span + 1, 0);
+  for (size_t i = 0; i < n; ++i) ++cell_head_[key_[i] - k0 + 1];
+  std::partial_sum(cell_head_.begin(), cell_head_.end(), cell_head_.begin());
+  cell_fill_.assign(cell_head_.begin(), cell_head_.end() - 1);
+  for (size_t i = 0; i < n; ++i) order[cell_fill_[key_[i] - k0]++] = static_cast<std::uint32_t>(i);
+  for (size_t b = 0; b < span; ++b)  // ids in order within each bin: insertion sort
+    for (auto a = cell_head_[b] + 1; a < cell_head_[b + 1]; ++a)
+      for (auto c = a; c > cell_head_[b] && p_.id[order[c]] < p_.id[order[c - 1]]; --c) std::swap(order[c], order[c - 1]);
   return order;
 }
 
