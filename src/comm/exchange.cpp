@@ -68,40 +68,45 @@ size_t unpack(ParticleStore& p, size_t i, unsigned flag, const double* b, bool z
   return k;
 }
 
-// Alltoall of counts, then Alltoallv of the doubles grouped by destination.
-// Empties out (its memory is released as soon as it is copied). If received is given, it gets the number
-// of doubles that came from each rank.
-std::vector<double> exchange_doubles(MPI_Comm comm, std::vector<std::vector<double>>& out,
-                                     std::vector<int>* received = nullptr) {
-  const int size = static_cast<int>(out.size());
-  std::vector<int> scount(size), rcount(size), sdisp(size + 1, 0), rdisp(size + 1, 0);
+// Empties the per-rank records of b (keeping their memory) for a communicator of `size` ranks.
+void start_exchange(ExchangeBuffers& b, int size) {
+  b.out.resize(size);
+  for (auto& o : b.out) o.clear();
+}
+
+// Alltoall of counts, then Alltoallv of the doubles of b.out grouped by destination, into b.rcount and
+// b.rbuf (returned). b.rcount[r]: the doubles that came from rank r.
+const std::vector<double>& exchange_doubles(MPI_Comm comm, ExchangeBuffers& b) {
+  const int size = static_cast<int>(b.out.size());
+  b.scount.assign(size, 0);
+  b.rcount.assign(size, 0);
+  b.sdisp.assign(size + 1, 0);
+  b.rdisp.assign(size + 1, 0);
   for (int r = 0; r < size; ++r) {
-    if (out[r].size() > static_cast<size_t>(std::numeric_limits<int>::max() / 2))
+    if (b.out[r].size() > static_cast<size_t>(std::numeric_limits<int>::max() / 2))
       throw Error("particle exchange: message too large");
-    scount[r] = static_cast<int>(out[r].size());
+    b.scount[r] = static_cast<int>(b.out[r].size());
   }
-  CFD_MPI(MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm));
-  if (received) *received = rcount;
+  CFD_MPI(MPI_Alltoall(b.scount.data(), 1, MPI_INT, b.rcount.data(), 1, MPI_INT, comm));
   for (int r = 0; r < size; ++r) {
-    sdisp[r + 1] = sdisp[r] + scount[r];
-    rdisp[r + 1] = rdisp[r] + rcount[r];
+    b.sdisp[r + 1] = b.sdisp[r] + b.scount[r];
+    b.rdisp[r + 1] = b.rdisp[r] + b.rcount[r];
   }
-  std::vector<double> sbuf(sdisp[size]), rbuf(rdisp[size]);
-  for (int r = 0; r < size; ++r) {
-    std::copy(out[r].begin(), out[r].end(), sbuf.begin() + sdisp[r]);
-    std::vector<double>().swap(out[r]);
-  }
-  CFD_MPI(MPI_Alltoallv(sbuf.data(), scount.data(), sdisp.data(), MPI_DOUBLE, rbuf.data(), rcount.data(),
-                        rdisp.data(), MPI_DOUBLE, comm));
-  return rbuf;
+  b.sbuf.resize(b.sdisp[size]);
+  b.rbuf.resize(b.rdisp[size]);
+  for (int r = 0; r < size; ++r) std::copy(b.out[r].begin(), b.out[r].end(), b.sbuf.begin() + b.sdisp[r]);
+  CFD_MPI(MPI_Alltoallv(b.sbuf.data(), b.scount.data(), b.sdisp.data(), MPI_DOUBLE, b.rbuf.data(), b.rcount.data(),
+                        b.rdisp.data(), MPI_DOUBLE, comm));
+  return b.rbuf;
 }
 
 }  // namespace
 
-size_t migrate(const Decomposition& dec, ParticleStore& p, ContactMemos& memos) {
+size_t migrate(const Decomposition& dec, ParticleStore& p, ContactMemos& memos, ExchangeBuffers& buffers) {
   p.clear_ghosts();
   const size_t n = p.n_owned();
-  std::vector<std::vector<double>> out(dec.size());
+  start_exchange(buffers, dec.size());
+  auto& out = buffers.out;
   std::vector<char> stay(n, 1);
   const size_t rec = record_doubles(p, particles::kMigrated);  // then the memo count and the memos
   size_t sent = 0;
@@ -119,7 +124,7 @@ size_t migrate(const Decomposition& dec, ParticleStore& p, ContactMemos& memos) 
       for (int c = 0; c < 3; ++c) b.push_back(memos.e[k].spring[c]);
     }
   }
-  const std::vector<double> in = exchange_doubles(dec.comm(), out);
+  const std::vector<double>& in = exchange_doubles(dec.comm(), buffers);
   if (sent == 0 && in.empty()) return 0;  // nothing moved: keep everything in place
   // Keep the stayers in order, then append the arrivals.
   particles::compact_owned(p, memos, stay);
@@ -152,15 +157,16 @@ void HaloPlan::build(const Decomposition& dec, ParticleStore& p, Real width) {
                             width, dec.min_box_edge()));
   p.clear_ghosts();
   const size_t n = p.n_owned();
-  std::vector<std::pair<int, std::uint32_t>> entries;
-  std::vector<int> near;
+  auto& entries = entries_;
+  entries.clear();
   for (size_t i = 0; i < n; ++i) {
-    near.clear();
-    dec.ranks_near(p.x[i], width, near);
-    for (int r : near) entries.emplace_back(r, static_cast<std::uint32_t>(i));
+    near_.clear();
+    dec.ranks_near(p.x[i], width, near_);
+    for (int r : near_) entries.emplace_back(r, static_cast<std::uint32_t>(i));
   }
   std::stable_sort(entries.begin(), entries.end(), [](auto& a, auto& b) { return a.first < b.first; });
-  std::vector<std::vector<double>> out(dec.size());
+  start_exchange(build_buffers_, dec.size());
+  auto& out = build_buffers_.out;
   const size_t rec = record_doubles(p, particles::kGhosted);
   send_rank_.clear();
   send_start_.assign(1, 0);
@@ -176,8 +182,8 @@ void HaloPlan::build(const Decomposition& dec, ParticleStore& p, Real width) {
   }
   if (!send_rank_.empty()) send_start_.push_back(static_cast<int>(send_idx_.size()));
   // Who sends to us, and how many: from the counts of the exchange itself.
-  std::vector<int> rcount;
-  const std::vector<double> in = exchange_doubles(comm_, out, &rcount);
+  const std::vector<double>& in = exchange_doubles(comm_, build_buffers_);
+  std::vector<int>& rcount = build_buffers_.rcount;
   for (int& c : rcount) c /= static_cast<int>(rec);  // doubles -> ghosts
   recv_rank_.clear();
   recv_start_.assign(1, 0);

@@ -69,7 +69,7 @@ size_t DemSolver::redistribute() {
   size_t sent = 0;
   {
     profile::Scope timed(profile::Phase::Migration);
-    sent = comm::migrate(dec_, p_, memos_);
+    sent = comm::migrate(dec_, p_, memos_, migrate_buffers_);
   }
   sort_spatially();
   if (par_.frozen) return sent;  // a fixed bed pays nothing for contacts: no halo, no lists

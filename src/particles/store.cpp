@@ -51,18 +51,20 @@ size_t ParticleStore::bytes() const {
 
 void compact_owned(ParticleStore& p, ContactMemos& memos, const std::vector<char>& keep) {
   const size_t n = p.n_owned();
-  ContactMemos kept;
+  // In place: the kept particles and their memos only move towards the front.
   size_t dst = 0;
+  std::uint32_t w = 0;
   for (size_t i = 0; i < n; ++i) {
+    const std::uint32_t b = memos.start[i], e = memos.start[i + 1];  // before start[] is overwritten
     if (!keep[i]) continue;
     if (dst != i) p.move(i, dst);
-    for (auto k = memos.start[i]; k < memos.start[i + 1]; ++k) kept.e.push_back(memos.e[k]);
-    kept.start.push_back(static_cast<std::uint32_t>(kept.e.size()));
-    ++dst;
+    for (auto k = b; k < e; ++k) memos.e[w++] = memos.e[k];
+    memos.start[++dst] = w;
   }
+  memos.start.resize(dst + 1);
+  memos.e.resize(w);
   p.resize(dst);
   p.set_n_owned(dst);
-  memos = std::move(kept);
 }
 
 }  // namespace cfddem::particles

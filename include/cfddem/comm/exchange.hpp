@@ -9,10 +9,20 @@
 
 namespace cfddem::comm {
 
+// The message buffers of a particle exchange (records grouped by destination rank, the packed send and
+// receive buffers and their counts), kept by the caller from one exchange to the next so that a rebuild
+// allocates nothing once the run has settled to its size.
+struct ExchangeBuffers {
+  std::vector<std::vector<double>> out;  // per destination rank
+  std::vector<double> sbuf, rbuf;
+  std::vector<int> scount, rcount, sdisp, rdisp;
+};
+
 // Collective. Sends every owned particle whose centre lies in another rank's box to that rank, with its
 // contact memos. Particles outside the domain must have been removed by the caller; ghosts are dropped.
 // Returns the number of particles this rank sent.
-size_t migrate(const Decomposition& dec, particles::ParticleStore& p, particles::ContactMemos& memos);
+size_t migrate(const Decomposition& dec, particles::ParticleStore& p, particles::ContactMemos& memos,
+               ExchangeBuffers& buffers);
 
 class HaloPlan {
  public:
@@ -32,6 +42,9 @@ class HaloPlan {
   std::vector<int> recv_rank_, recv_start_;  // ranks sending to us; ghost slots n_owned + [start[k], start[k+1])
   std::vector<double> sbuf_, rbuf_;
   std::vector<MPI_Request> req_;
+  ExchangeBuffers build_buffers_;
+  std::vector<std::pair<int, std::uint32_t>> entries_;  // (rank, particle) of the plan being built
+  std::vector<int> near_;
 };
 
 }  // namespace cfddem::comm

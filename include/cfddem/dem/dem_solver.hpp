@@ -118,6 +118,7 @@ class DemSolver {
   DemParams par_;
   particles::ParticleStore p_;
   comm::HaloPlan halo_;
+  comm::ExchangeBuffers migrate_buffers_;
   particles::ContactMemos memos_, memo_scratch_;
   Real skin_ = 0, width_ = 0, d_max_ = 0;
   // particle pairs within the cutoff (local indices, a first in (bin, id) order) and wall contacts
