@@ -45,6 +45,19 @@ inline bool inside(const grid::IndexBox& b, const Int3& c) {
 GasSolver::GasSolver(const grid::Grid& g, const config::CaseConfig& cfg)
     : g_(g), cfg_(cfg), props_(cfg.gas), bc_(g, cfg.boundaries), energy_(cfg.gas.energy),
       T0_(cfg.initial.temperature) {
+  // The ghost slots the gas's loops fill: all of them (ghosts() layers), except across a direction one cell
+  // wide between two walls (the depth of a pseudo-2-D bed, 1 cell and 3 ghost layers a side): there one
+  // layer, as no mass crosses its faces, so the advection stencils' second layer is read only times a
+  // zero flux, and the coupling's kernel has one cell. Elsewhere the gas's stencils reach 2 layers.
+  work_ = g.ghosted();
+  for (int d = 0; d < 3; ++d) {
+    const auto& lo = cfg.boundaries.faces[2 * d], &hi = cfg.boundaries.faces[2 * d + 1];
+    auto closed = [](const config::FaceConfig& f) { return f.kind == FaceKind::Wall && f.patches.empty(); };
+    if (g.cells()[d] == 1 && !g.periodic(d) && closed(lo) && closed(hi)) {
+      work_.lo[d] = std::max<Int>(work_.lo[d], -1);
+      work_.hi[d] = std::min<Int>(work_.hi[d], 2);
+    }
+  }
   DM da = g.da(), fda = g.fda();
   p_.create(da, "p");
   rho_.create(da, "rho");
@@ -163,7 +176,7 @@ void GasSolver::load(PetscViewer v, Real t, Int step) {
 
 void GasSolver::fill_scalar_ghosts(grid::Field& fld, bool temperature) {
   Array3 a(g_.da(), fld.l);
-  const grid::IndexBox& gb = g_.work();
+  const grid::IndexBox& gb = work_;
   const Int3& n = g_.cells();
   for (int d = 0; d < 3; ++d) {
     for (int side = 0; side < 2; ++side) {
@@ -191,7 +204,7 @@ void GasSolver::fill_scalar_ghosts(grid::Field& fld, bool temperature) {
 }
 
 void GasSolver::fill_velocity_ghosts() {
-  const grid::IndexBox& gb = g_.work();
+  const grid::IndexBox& gb = work_;
   const Int3& n = g_.cells();
   for (int c = 0; c < 3; ++c) {
     Array3 a(g_.fda(), u_[c].l);
@@ -320,13 +333,13 @@ void GasSolver::update_density() {
   Array3 rho(g_.da(), rho_.l), p(g_.da(), p_.l, true);
   std::unique_ptr<Array3> T;
   if (energy_) T = std::make_unique<Array3>(g_.da(), T_.l, true);
-  for_box(g_.work(), [&](const Int3& c) { rho.at(c) = props_.density(p.at(c), T ? T->at(c) : T0_); });
+  for_box(work_, [&](const Int3& c) { rho.at(c) = props_.density(p.at(c), T ? T->at(c) : T0_); });
 }
 
 // eps rho of the completed step, the old mass of the next step's continuity residual.
 void GasSolver::store_old_mass() {
   Array3 m(g_.da(), m_old_.l), rho(g_.da(), rho_.l, true), eps(g_.da(), eps_.l, true);
-  for_box(g_.work(), [&](const Int3& c) { m.at(c) = eps.at(c) * rho.at(c); });
+  for_box(work_, [&](const Int3& c) { m.at(c) = eps.at(c) * rho.at(c); });
 }
 
 void GasSolver::update_properties() {
@@ -334,11 +347,11 @@ void GasSolver::update_properties() {
   Array3 T(g_.da(), T_.l, true);
   if (mu_.allocated()) {
     Array3 mu(g_.da(), mu_.l);
-    for_box(g_.work(), [&](const Int3& c) { mu.at(c) = props_.mu(T.at(c)); });
+    for_box(work_, [&](const Int3& c) { mu.at(c) = props_.mu(T.at(c)); });
   }
   if (kc_.allocated()) {
     Array3 k(g_.da(), kc_.l);
-    for_box(g_.work(), [&](const Int3& c) { k.at(c) = props_.k(T.at(c)); });
+    for_box(work_, [&](const Int3& c) { k.at(c) = props_.k(T.at(c)); });
   }
 }
 
@@ -347,7 +360,7 @@ void GasSolver::update_properties() {
 // ---------------------------------------------------------------------------------------------------
 
 void GasSolver::compute_mass_fluxes() {
-  const grid::IndexBox& gb = g_.work();
+  const grid::IndexBox& gb = work_;
   const Int3& n = g_.cells();
   Array3 rho(g_.da(), rho_.l, true), eps(g_.da(), eps_.l, true), p(g_.da(), p_.l, true);
   std::unique_ptr<Array3> T;
@@ -723,7 +736,7 @@ void GasSolver::update_porous_drag() {
   std::unique_ptr<Array3> mu, U[3];
   if (mu_.allocated()) mu = std::make_unique<Array3>(g_.da(), mu_.l, true);
   for (int c = 0; c < 3; ++c) U[c] = std::make_unique<Array3>(g_.fda(), u_[c].l, true);
-  const grid::IndexBox& gb = g_.work();
+  const grid::IndexBox& gb = work_;
   grid::IndexBox r = gb;
   for (int d = 0; d < 3; ++d) r.hi[d] -= 1;  // the high face of each cell must be in the local array
   for_box(r, [&](const Int3& x) {

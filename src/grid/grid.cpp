@@ -96,12 +96,6 @@ Grid::Grid(MPI_Comm comm, const config::DomainConfig& dom, const config::GridCon
   CFD_PETSC(DMDAGetGhostCorners(da_, &xs, &ys, &zs, &xm, &ym, &zm));
   ghosted_.lo = {xs, ys, zs};
   ghosted_.hi = {xs + xm, ys + ym, zs + zm};
-  work_ = ghosted_;
-  for (int d = 0; d < 3; ++d)
-    if (n_[d] == 1 && !periodic_[d]) {
-      work_.lo[d] = -1;
-      work_.hi[d] = 2;
-    }
   CFD_PETSC(DMDAGetCorners(fda_, &xs, &ys, &zs, &xm, &ym, &zm));
   fda_owned_.lo = {xs, ys, zs};
   fda_owned_.hi = {xs + xm, ys + ym, zs + zm};

@@ -128,6 +128,7 @@ class GasSolver {
   const config::CaseConfig& cfg_;
   Properties props_;
   bc::Boundaries bc_;
+  grid::IndexBox work_;  // the ghosted box the loops over ghost slots cover (constructor)
   std::unique_ptr<PressureSolver> psolve_;
   bool energy_;
   Real T0_;

@@ -63,10 +63,6 @@ class Grid {
   bool periodic(int d) const { return periodic_[d]; }
   const IndexBox& owned() const { return owned_; }
   const IndexBox& ghosted() const { return ghosted_; }
-  // The ghosted box with one ghost layer, not ghosts(), on each side of a direction one cell across (the
-  // depth of a pseudo-2-D bed): nothing reads further there (no interior faces, a kernel of one cell),
-  // and the gas's loops over ghosts then cover 3 layers instead of 7.
-  const IndexBox& work() const { return work_; }
   Real cell_volume() const { return h_[0] * h_[1] * h_[2]; }
   Real centre(int d, Int i) const { return origin_[d] + (i + 0.5) * h_[d]; }
   Real face(int d, Int i) const { return origin_[d] + i * h_[d]; }
@@ -86,7 +82,7 @@ class Grid {
   Int ghosts_ = kGasGhosts;
   Vec3 h_{}, origin_{}, size_{};
   bool periodic_[3]{};
-  IndexBox owned_, ghosted_, work_, fda_owned_;
+  IndexBox owned_, ghosted_, fda_owned_;
   std::vector<Int> ranges_[3];  // ownership ranges per direction (cells per rank)
   Int3 procs_{};
 };
