@@ -218,8 +218,9 @@ template <class F>
 static void for_velocity_faces(const AxisWeights* cell, const AxisWeights* face, int c, const Layout& L,
                                const Layout& C, const PetscScalar* eps, Real e, F&& f) {
   const std::ptrdiff_t below = C.stride(c);
+  const Real half_over_e = 0.5 / e;
   for_faces(cell, face, c, L, C, [&](std::ptrdiff_t x, std::ptrdiff_t cx, Real w) {
-    f(x, w * 0.5 * (eps[cx] + eps[cx - below]) / e);
+    f(x, w * half_over_e * (eps[cx] + eps[cx - below]));
   });
 }
 

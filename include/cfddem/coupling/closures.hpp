@@ -58,9 +58,9 @@ inline double drag_per_solids(DragLaw law, double eps, double rho, double mu, do
 // Gunn: Nu = (7 - 10 eps + 5 eps^2)(1 + 0.7 Re^0.2 Pr^1/3) + (1.33 - 2.4 eps + 1.2 eps^2) Re^0.7 Pr^1/3,
 // Re = d eps rho |u - v| / mu.
 inline double gunn_nusselt(double eps, double re, double pr) {
-  const double p3 = std::cbrt(pr);
-  return (7 - 10 * eps + 5 * eps * eps) * (1 + 0.7 * std::pow(re, 0.2) * p3) +
-         (1.33 - 2.4 * eps + 1.2 * eps * eps) * std::pow(re, 0.7) * p3;
+  const double p3 = std::cbrt(pr), lr = std::log(re);  // Re^0.2 and Re^0.7 from one logarithm (0 at Re = 0)
+  return (7 - 10 * eps + 5 * eps * eps) * (1 + 0.7 * std::exp(0.2 * lr) * p3) +
+         (1.33 - 2.4 * eps + 1.2 * eps * eps) * std::exp(0.7 * lr) * p3;
 }
 
 }  // namespace cfddem::coupling
