@@ -88,7 +88,6 @@ class Raw {
   PetscScalar* a_ = nullptr;
 };
 
-
 }  // namespace
 
 Coupler::Coupler(gas::GasSolver& gas, dem::DemSolver& dem, const config::CaseConfig& cfg)
@@ -172,7 +171,6 @@ void Coupler::update_stencils() {
   stencils_.resize(p.n_owned());
   for (size_t i = 0; i < p.n_owned(); ++i) stencils_[i] = stencil(p.x[i]);
 }
-
 
 // Calls f(index, weight) over the product of the axis weights a in layout L, x fastest.
 template <class F>
