@@ -157,10 +157,10 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
   MPI_Comm_size(g.comm(), &size);
   levels_ = mg_levels(g);
   // A small grid one cell across (a pseudo-2-D bed: 30 x 50, 60 x 150 cells) is cheapest to solve directly:
-  // each rank factors the whole operator (nested-dissection LU, a few hundred microseconds at 9,000 cells)
+  // each rank factors the whole operator (nested-dissection LU)
   // once per flow step, and CG then converges in one iteration in every outer iteration. Measured with
   // tools/bench (docs/benchmarks.md): at 9,000 cells the step costs 0.58x PCMG's on 2 ranks, at 36,000 cells
-  // about the same, and on 3-D grids of 4,000 cells already 3-8x more; hence the limit.
+  // about the same, and on 3-D grids of 4,000 cells already 2-8x more; hence the limit.
   const Int3& n = g.cells();
   const bool one_across = n[0] == 1 || n[1] == 1 || n[2] == 1;
   direct_ = !singular && one_across && g.global_cells() <= kDirectMaxCells;
