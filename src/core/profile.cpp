@@ -42,8 +42,6 @@ PetscLogEvent event(Phase p) {
   return registry().events[static_cast<size_t>(p)];
 }
 
-const char* name(Phase p) { return kNames[static_cast<size_t>(p)]; }
-
 PetscLogStage time_stage() {
   initialize();
   return registry().stage;

@@ -78,12 +78,6 @@ size_t DemSolver::redistribute() {
   return sent;
 }
 
-ContactMemos DemSolver::memos(bool once_when_staying) const {
-  ContactMemos m;
-  collect_memos(once_when_staying, m);
-  return m;
-}
-
 void DemSolver::collect_memos(bool once_when_staying, ContactMemos& m) const {
   const size_t n = p_.n_owned();
   std::vector<std::uint8_t> stays;
@@ -338,7 +332,7 @@ void DemSolver::build_lists() {
     find(i, partner, s);
     return s;
   };
-  // A pair of owned particles: its history may be kept by either (memos(true) keeps it once).
+  // A pair of owned particles: its history may be kept by either (a rebuild's collect_memos keeps it once).
   auto pair_spring = [&](size_t a, size_t b) {
     Vec3 s{0, 0, 0};
     if (!find(a, p_.id[b], s)) find(b, p_.id[a], s);

@@ -22,7 +22,7 @@ enum class Phase {
   DEM,          // all DEM sub-steps of a flow step
   DemForces,    // contact and wall forces
   Halo,         // ghost refresh and displacement check between rebuilds
-  Rebuild,      // re-sort, halo rebuild and neighbour lists (migration apart)
+  Rebuild,      // a whole rebuild: re-sort, migration (its own event too), halo rebuild, neighbour lists
   Migration,    // particles to their new owners
   Output,       // snapshots, checkpoints, monitor and bubble rows
   kCount
@@ -32,7 +32,6 @@ enum class Phase {
 // (the logging then costs well under a microsecond per event). Idempotent; call after PetscInitialize.
 void initialize();
 PetscLogEvent event(Phase p);
-const char* name(Phase p);
 // The time-loop stage, pushed by Simulation::run.
 PetscLogStage time_stage();
 // This rank's time in phase p so far, in the time-loop stage [s].

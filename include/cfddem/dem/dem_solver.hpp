@@ -81,7 +81,11 @@ class DemSolver {
 
   // Contact history of owned particles (as migration carries it), for checkpoints and tests: a contact
   // between two owned particles is in both particles' lists.
-  particles::ContactMemos memos() const { return memos(false); }
+  particles::ContactMemos memos() const {
+    particles::ContactMemos m;
+    collect_memos(false, m);
+    return m;
+  }
   // Restores contact history (from a checkpoint) before setup(): memos of the owned particles in order.
   void set_memos(particles::ContactMemos m) { memos_ = std::move(m); }
   long long rebuilds() const { return rebuilds_; }
@@ -91,7 +95,6 @@ class DemSolver {
  private:
   // once_when_staying: a contact of two owned particles that both stay on this rank is kept by its first
   // particle only (a rebuild's history, half the memory; build_lists looks on both sides).
-  particles::ContactMemos memos(bool once_when_staying) const;
   void collect_memos(bool once_when_staying, particles::ContactMemos& m) const;  // into m, reusing its memory
   void rebuild();
   size_t redistribute();  // drop leavers, migrate, sort, halo, lists; returns particles sent (collective)
