@@ -49,13 +49,30 @@ def gas_block():
 """
 
 
-def particles_block(s, source):
+def particles_block(s, source, v=None):
+    v = v or {}
+    walls = ""
+    if "wall_mu" in v:  # the five walls (the top is the outlet, open)
+        walls = "  walls:\n" + "".join(f"    {f}: {{mu_f: {v['wall_mu']}}}\n"
+                                       for f in ("x_min", "x_max", "y_min", "y_max", "z_min"))
+    kernel = f", kernel_width: {v['kernel_width']}" if "kernel_width" in v else ""
     return f"""particles:
-{source}  contact: {{k_n: {s['k_n']}, e_n: 0.97, beta_0: 0.33, mu_f: 0.1}}
-  dt_fraction: 0.1
+{source}  contact: {{k_n: {v.get('k_n', s['k_n'])}, e_n: 0.97, beta_0: 0.33, mu_f: 0.1}}
+{walls}  dt_fraction: 0.1
   skin: {0.3 * s['d_mm'] / 1000:.4g}
-coupling: {{drag: gidaspow, heat: gunn}}
+coupling: {{drag: {v.get('drag', 'gidaspow')}, heat: gunn{kernel}}}
 """
+
+
+# How robust is the 300 K bubble (docs/bubbles.md, "Robustness"): the 3 mm, 300 K injection from the same
+# prepared bed to 0.25 s, one of the choices the paper leaves open changed at a time (wall friction,
+# stiffness, drag law, kernel width). The base is 3mm_300K.yaml (walls as particles, mu_f 0.1; k_n 1e4;
+# gidaspow; kernel width 1).
+ROBUSTNESS = {
+    "wall_mu0": dict(wall_mu=0), "wall_mu0.3": dict(wall_mu=0.3), "kn1e5": dict(k_n=100000),
+    "beetstra": dict(drag="beetstra"), "kernel0.5": dict(kernel_width=0.5),
+}
+ROBUSTNESS_END = 0.25
 
 
 def prep_case(name, s):
@@ -99,8 +116,12 @@ time: {{end: {s['prep_end']}, cfl: 0.5, dt_max: 2.0e-4}}
 """
 
 
-def injection_case(name, s, T):
+def injection_case(name, s, T, variant=None, v=None):
     d_mm = s["d_mm"]
+    run = f"{name}_{T}K" + (f"_{variant}" if variant else "")
+    changed = ", ".join(f"{k} {x}" for k, x in (v or {}).items())
+    what = (f"\n# Robustness study (tools/bubble_cases.py, ROBUSTNESS): as {name}_{T}K.yaml but {changed}, to "
+            f"{ROBUSTNESS_END} s.") if variant else ""
     label = s["label"].format(d=d_mm)
     nx = round(WIDTH / s["cell"])
     nz = round(s["height"] / s["cell"])
@@ -109,8 +130,8 @@ def injection_case(name, s, T):
 # {MASS_FLUX} kg/m^2 s for {INJECTION_END} s into the {d_mm} mm glass bed at incipient fluidization (background
 # air at 300 K, u_bg = {s['u_bg']} m/s). Run bed_{name}.yaml first: the injection starts from its final
 # state, gas and particles (initial.checkpoint), with its own clock at 0. bubbles.csv: bubble size and
-# temperature, hottest particle, heat flow and energy budget; figures: tools/bubble_figures.py.
-title: "bubble injection, {label}, {T} K"
+# temperature, hottest particle, heat flow and energy budget; figures: tools/bubble_figures.py.{what}
+title: "bubble injection, {label}, {T} K{', ' + variant if variant else ''}"
 gravity: [0, 0, -9.81]
 domain: {{size: [{WIDTH}, {s['depth']}, {nz * s['cell']:.4f}]}}
 grid: {{cells: [{nx}, 1, {nz}], ranks: [0, 1, 1]}}
@@ -127,9 +148,9 @@ boundaries:
     patches:
       - {{min: [{NOZZLE[0]}, 0.0], max: [{NOZZLE[1]}, {s['depth']}], mass_flux: {MASS_FLUX}, temperature: {T}, start: 0, end: {INJECTION_END}}}
   z_max: {{type: outlet, pressure: 101325, temperature: 300}}
-time: {{end: {s['end']}, cfl: 0.5, dt_max: 1.0e-4}}
-{particles_block(s, "")}output:
-  directory: out/bubble/{name}_{T}K
+time: {{end: {ROBUSTNESS_END if variant else s['end']}, cfl: 0.5, dt_max: 1.0e-4}}
+{particles_block(s, "", v)}output:
+  directory: out/bubble/{run}
   interval: 0.025
   progress_seconds: 30
   bubbles: {{interval: 0.005, threshold: 0.85}}
@@ -142,6 +163,8 @@ def files():
         out[f"bed_{name}.yaml"] = prep_case(name, s)
         for T in s["temps"]:
             out[f"{name}_{T}K.yaml"] = injection_case(name, s, T)
+    for variant, v in ROBUSTNESS.items():
+        out[f"3mm_300K_{variant}.yaml"] = injection_case("3mm", SIZES["3mm"], 300, variant, v)
     return out
 
 
