@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <optional>
+#include <type_traits>
 
 #include "cfddem/core/error.hpp"
 #include "cfddem/core/log.hpp"
@@ -172,37 +173,75 @@ void Coupler::update_stencils() {
   for (size_t i = 0; i < p.n_owned(); ++i) stencils_[i] = stencil(p.x[i]);
 }
 
-// Calls f(index, weight) over the product of the axis weights a in layout L, x fastest.
+namespace {
+
+// The stencil's shape: the cells per axis, 3 (a fixed window, kernel.hpp), 1 (a one-cell direction,
+// with no interior faces along it) or 0 (known only at run time: an axis of 2 cells). With the counts
+// known at compile time the loops below unroll; the particle loops are instantiated once per shape
+// (with_shape).
+template <int X, int Y, int Z>
+struct Shape {
+  static constexpr int n[3] = {X, Y, Z};
+};
+template <int N>
+int cells_of(const AxisWeights& a) {
+  if constexpr (N > 0) return N;
+  else return a.count;
+}
+template <int N>
+int faces_of(const AxisWeights& a) {
+  if constexpr (N == 3) return 4;
+  else if constexpr (N == 1) return 0;
+  else return a.count;
+}
+// f(std::integral_constant<int, c>) for c = 0, 1, 2
 template <class F>
-static void for_cells(const AxisWeights* a, const Layout& L, F&& f) {
+void for_components(F&& f) {
+  f(std::integral_constant<int, 0>{});
+  f(std::integral_constant<int, 1>{});
+  f(std::integral_constant<int, 2>{});
+}
+
+// Calls f(index, weight) over the product of the axis weights a in layout L, x fastest.
+template <class S, class F>
+void for_cells(const AxisWeights* a, const Layout& L, F&& f) {
   const std::ptrdiff_t base = L.at(a[0].first, a[1].first, a[2].first);
-  for (int k = 0; k < a[2].count; ++k)
-    for (int j = 0; j < a[1].count; ++j) {
+  const int nx = cells_of<S::n[0]>(a[0]), ny = cells_of<S::n[1]>(a[1]), nz = cells_of<S::n[2]>(a[2]);
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j) {
       const std::ptrdiff_t row = base + k * L.sz + j * L.sy;
-      for (int i = 0; i < a[0].count; ++i) f(row + i, a[0].w[i] * a[1].w[j] * a[2].w[k]);
+      for (int i = 0; i < nx; ++i) f(row + i, a[0].w[i] * a[1].w[j] * a[2].w[k]);
     }
 }
 // Faces of component c: face weights along c, cell weights across; f(face index, cell index, weight), the
 // cell index in the cell layout C being the cell above the face along c.
-template <class F>
-static void for_faces(const AxisWeights* cell, const AxisWeights* face, int c, const Layout& L, const Layout& C, F&& f) {
-  const AxisWeights* a[3] = {&cell[0], &cell[1], &cell[2]};
-  a[c] = &face[c];
-  const std::ptrdiff_t base = L.at(a[0]->first, a[1]->first, a[2]->first), cbase = C.at(a[0]->first, a[1]->first, a[2]->first);
-  for (int k = 0; k < a[2]->count; ++k)
-    for (int j = 0; j < a[1]->count; ++j) {
+template <class S, int c, class F>
+void for_faces(const AxisWeights* cell, const AxisWeights* face, const Layout& L, const Layout& C, F&& f) {
+  const AxisWeights& ax = c == 0 ? face[0] : cell[0];
+  const AxisWeights& ay = c == 1 ? face[1] : cell[1];
+  const AxisWeights& az = c == 2 ? face[2] : cell[2];
+  const int nx = c == 0 ? faces_of<S::n[0]>(ax) : cells_of<S::n[0]>(ax);
+  const int ny = c == 1 ? faces_of<S::n[1]>(ay) : cells_of<S::n[1]>(ay);
+  const int nz = c == 2 ? faces_of<S::n[2]>(az) : cells_of<S::n[2]>(az);
+  if (nx == 0 || ny == 0 || nz == 0) return;
+  const std::ptrdiff_t base = L.at(ax.first, ay.first, az.first), cbase = C.at(ax.first, ay.first, az.first);
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j) {
       const std::ptrdiff_t row = base + k * L.sz + j * L.sy, crow = cbase + k * C.sz + j * C.sy;
-      for (int i = 0; i < a[0]->count; ++i) f(row + i, crow + i, a[0]->w[i] * a[1]->w[j] * a[2]->w[k]);
+      for (int i = 0; i < nx; ++i) f(row + i, crow + i, ax.w[i] * ay.w[j] * az.w[k]);
     }
 }
 
 // The pressure gradient at a particle: the face differences (update_grad_p, 3 dof per face) interpolated
 // like the velocity.
-static Vec3 grad_p(const AxisWeights* cell, const AxisWeights* face, const Layout& F, const Layout& C,
-                   const PetscScalar* gp_faces) {
+template <class S>
+Vec3 grad_p(const AxisWeights* cell, const AxisWeights* face, const Layout& F, const Layout& C,
+            const PetscScalar* gp_faces) {
   Vec3 gp{0, 0, 0};
-  for (int c = 0; c < 3; ++c)
-    for_faces(cell, face, c, F, C, [&](std::ptrdiff_t f, std::ptrdiff_t, Real w) { gp[c] += w * gp_faces[3 * f + c]; });
+  for_components([&](auto cc) {
+    constexpr int c = cc;
+    for_faces<S, c>(cell, face, F, C, [&](std::ptrdiff_t f, std::ptrdiff_t, Real w) { gp[c] += w * gp_faces[3 * f + c]; });
+  });
   return gp;
 }
 
@@ -212,31 +251,53 @@ static Vec3 grad_p(const AxisWeights* cell, const AxisWeights* face, const Layou
 // continuous, so a particle in the top layer of a bed sees the bed's own interstitial velocity rather than
 // a blend with the slower gas above; in a uniform bed the weights are w_f. The gas is given the same
 // weights (deposit), so what the particle receives it still loses to round-off.
-template <class F>
-static void for_velocity_faces(const AxisWeights* cell, const AxisWeights* face, int c, const Layout& L,
-                               const Layout& C, const PetscScalar* eps, Real e, F&& f) {
+template <class S, int c, class F>
+void for_velocity_faces(const AxisWeights* cell, const AxisWeights* face, const Layout& L, const Layout& C,
+                        const PetscScalar* eps, Real e, F&& f) {
   const std::ptrdiff_t below = C.stride(c);
   const Real half_over_e = 0.5 / e;
-  for_faces(cell, face, c, L, C, [&](std::ptrdiff_t x, std::ptrdiff_t cx, Real w) {
-    f(x, w * half_over_e * (eps[cx] + eps[cx - below]));
+  for_faces<S, c>(cell, face, L, C, [&](std::ptrdiff_t x, std::ptrdiff_t cx, Real w) {
+    f(x, w, w * half_over_e * (eps[cx] + eps[cx - below]));
   });
 }
 
-// The velocity faces of one particle and component with their weights w_f eps_f / e, gathered once so that
-// the interpolation and the deposit of K in deposit() do not compute them twice.
+// Calls f(Shape<...>{}) with the shape of the grid's stencils.
+template <class F>
+void with_shape(const Int3& n, F&& f) {
+  auto kind = [](Int m) { return m >= 3 ? 3 : m == 1 ? 1 : 0; };
+  const int x = kind(n[0]), y = kind(n[1]), z = kind(n[2]);
+  if (x == 0 || y == 0 || z == 0) return f(Shape<0, 0, 0>{});
+  switch ((x == 3) * 4 + (y == 3) * 2 + (z == 3)) {
+    case 0: return f(Shape<1, 1, 1>{});
+    case 1: return f(Shape<1, 1, 3>{});
+    case 2: return f(Shape<1, 3, 1>{});
+    case 3: return f(Shape<1, 3, 3>{});
+    case 4: return f(Shape<3, 1, 1>{});
+    case 5: return f(Shape<3, 1, 3>{});
+    case 6: return f(Shape<3, 3, 1>{});
+    default: return f(Shape<3, 3, 3>{});
+  }
+}
+
+// The velocity faces of one particle and component with their weights w_f and w_f eps_f / e, gathered
+// once so that the interpolation and the deposits of K and f in deposit() do not compute them again.
 struct VelocityFaces {
   std::ptrdiff_t face[36];  // at most 4 faces along c times 3 x 3 cells across
-  Real w[36];
+  Real w[36], we[36];
   int n = 0;
 };
-static void velocity_faces(const AxisWeights* cell, const AxisWeights* face, int c, const Layout& L, const Layout& C,
-                           const PetscScalar* eps, Real e, VelocityFaces& v) {
+template <class S, int c>
+void velocity_faces(const AxisWeights* cell, const AxisWeights* face, const Layout& L, const Layout& C,
+                    const PetscScalar* eps, Real e, VelocityFaces& v) {
   v.n = 0;
-  for_velocity_faces(cell, face, c, L, C, eps, e, [&](std::ptrdiff_t f, Real w) {
+  for_velocity_faces<S, c>(cell, face, L, C, eps, e, [&](std::ptrdiff_t f, Real w, Real we) {
     v.face[v.n] = f;
-    v.w[v.n++] = w;
+    v.w[v.n] = w;
+    v.we[v.n++] = we;
   });
 }
+
+}  // namespace
 
 // dp/dx_c on the interior faces of component c, with their ghosts: once per face rather than once per
 // particle and face, and read like the face velocities (a particle up to half the skin outside its
@@ -271,10 +332,13 @@ void Coupler::deposit_volume() {
   CFD_PETSC(VecSet(cl_, 0));
   {
     const Raw a(cl_, false);
-    for (size_t i = 0; i < p.n_owned(); ++i) {
-      const Real V = particles::sphere_volume(p.d[i]);
-      for_cells(stencils_[i].cell, cells_, [&](std::ptrdiff_t c, Real w) { a[3 * c] += w * V; });
-    }
+    with_shape(g.cells(), [&](auto shape) {
+      using S = decltype(shape);
+      for (size_t i = 0; i < p.n_owned(); ++i) {
+        const Real V = particles::sphere_volume(p.d[i]);
+        for_cells<S>(stencils_[i].cell, cells_, [&](std::ptrdiff_t c, Real w) { a[3 * c] += w * V; });
+      }
+    });
   }
   reduce_cells(cl_, cg_);
   const Real Vc = g.cell_volume();
@@ -312,65 +376,68 @@ void Coupler::deposit(Real dt) {
     const PetscScalar* T = T_raw ? T_raw->data() : nullptr;
     const Raw U[3] = {{gas_.u(0).l, true}, {gas_.u(1).l, true}, {gas_.u(2).l, true}};
     const Real T_uniform = gas_.uniform_T();
-    for (size_t i = 0; i < n; ++i) {
-      const Stencil& s = stencils_[i];
-      const Real V = particles::sphere_volume(p.d[i]);
-      Real e = 0, r = 0, Tg = 0;
-      for_cells(s.cell, cells_, [&](std::ptrdiff_t c, Real w) {
-        e += w * eps[c];
-        r += w * rho[c];
-        Tg += w * (T ? T[c] : T_uniform);
-      });
-      e_[i] = e;
-      VelocityFaces vf[3];
-      Vec3 u{0, 0, 0};
-      for (int c = 0; c < 3; ++c) {
-        velocity_faces(s.cell, s.face, c, faces_, cells_, eps.data(), e, vf[c]);
-        for (int k = 0; k < vf[c].n; ++k) u[c] += vf[c].w[k] * U[c][vf[c].face[k]];
-      }
-      Real slip2 = 0;
-      for (int c = 0; c < 3; ++c) slip2 += (u[c] - p.v[i][c]) * (u[c] - p.v[i][c]);
-      const Real slip = std::sqrt(slip2), mu = pr.mu(Tg);
-      if (drag_ != DragLaw::None) {
-        const Real k = drag_per_solids(drag_, e, r, mu, slip, p.d[i]) * V;
-        // A fixed particle does not relax: it takes k (u - 0). A free one takes the exact relaxation over
-        // the step, with its other forces as in the last flow step (the first step: gravity).
-        const Relaxation relax(frozen ? 0 : k, p.m[i], dt);  // (a fixed particle does not relax)
-        const Real ce = frozen ? k : effective(k, p.m[i], dt, relax);
-        Vec3 vr = p.v[i];
-        if (!frozen && k > 0) {
-          Vec3 a = cfg_.gravity;
-          if (acc_dt_ > 0)
-            for (int c = 0; c < 3; ++c) a[c] = p.fn[i][c] / (p.m[i] * acc_dt_);
-          if (gpf) {
-            const Vec3 gp = grad_p(s.cell, s.face, faces_, cells_, gpf);
-            for (int c = 0; c < 3; ++c) a[c] -= V * gp[c] / p.m[i];
-          }
-          const Real phi = lag(relax, dt);
-          for (int c = 0; c < 3; ++c) vr[c] += a[c] * phi;
-        }
-        c_eff_[i] = ce;
-        v_ref_[i] = vr;
-        // The particle gets ce (sum_f w'_f u_f - v*) with w'_f = w_f eps_f / e: face f loses w'_f ce u_f and
-        // w_f ce v*.
-        for (int c = 0; c < 3; ++c) {
-          for (int k = 0; k < vf[c].n; ++k) fa[6 * vf[c].face[k] + 2 * c] += vf[c].w[k] * ce;
-          for_faces(s.cell, s.face, c, faces_, cells_,
-                    [&](std::ptrdiff_t f, std::ptrdiff_t, Real w) { fa[6 * f + 2 * c + 1] += w * ce * vr[c]; });
-        }
-      }
-      if (heat_) {
-        const Real kg = pr.k(Tg), re = p.d[i] * e * r * slip / mu, prn = mu * pr.cfg.cp / kg;
-        const Real hA = gunn_nusselt(e, re, prn) * kg / p.d[i] * M_PI * p.d[i] * p.d[i];
-        const Real mc = p.m[i] * p.cp[i];
-        const Real he = effective(hA, mc, dt, Relaxation(hA, mc, dt));
-        h_eff_[i] = he;
-        for_cells(s.cell, cells_, [&](std::ptrdiff_t c, Real w) {
-          ca[3 * c + 1] += w * he;
-          ca[3 * c + 2] += w * he * p.T[i];
+    with_shape(g.cells(), [&](auto shape) {
+      using S = decltype(shape);
+      for (size_t i = 0; i < n; ++i) {
+        const Stencil& s = stencils_[i];
+        const Real V = particles::sphere_volume(p.d[i]);
+        Real e = 0, r = 0, Tg = 0;
+        for_cells<S>(s.cell, cells_, [&](std::ptrdiff_t c, Real w) {
+          e += w * eps[c];
+          r += w * rho[c];
+          Tg += w * (T ? T[c] : T_uniform);
         });
+        e_[i] = e;
+        VelocityFaces vf[3];
+        Vec3 u{0, 0, 0};
+        for_components([&](auto cc) {
+          constexpr int c = cc;
+          velocity_faces<S, c>(s.cell, s.face, faces_, cells_, eps.data(), e, vf[c]);
+          for (int k = 0; k < vf[c].n; ++k) u[c] += vf[c].we[k] * U[c][vf[c].face[k]];
+        });
+        Real slip2 = 0;
+        for (int c = 0; c < 3; ++c) slip2 += (u[c] - p.v[i][c]) * (u[c] - p.v[i][c]);
+        const Real slip = std::sqrt(slip2), mu = pr.mu(Tg);
+        if (drag_ != DragLaw::None) {
+          const Real k = drag_per_solids(drag_, e, r, mu, slip, p.d[i]) * V;
+          // A fixed particle does not relax: it takes k (u - 0). A free one takes the exact relaxation over
+          // the step, with its other forces as in the last flow step (the first step: gravity).
+          const Relaxation relax(frozen ? 0 : k, p.m[i], dt);
+          const Real ce = frozen ? k : effective(k, p.m[i], dt, relax);
+          Vec3 vr = p.v[i];
+          if (!frozen && k > 0) {
+            Vec3 a = cfg_.gravity;
+            if (acc_dt_ > 0)
+              for (int c = 0; c < 3; ++c) a[c] = p.fn[i][c] / (p.m[i] * acc_dt_);
+            if (gpf) {
+              const Vec3 gp = grad_p<S>(s.cell, s.face, faces_, cells_, gpf);
+              for (int c = 0; c < 3; ++c) a[c] -= V * gp[c] / p.m[i];
+            }
+            const Real phi = lag(relax, dt);
+            for (int c = 0; c < 3; ++c) vr[c] += a[c] * phi;
+          }
+          c_eff_[i] = ce;
+          v_ref_[i] = vr;
+          // The particle gets ce (sum_f w'_f u_f - v*) with w'_f = w_f eps_f / e: face f loses w'_f ce u_f
+          // and w_f ce v*.
+          for (int c = 0; c < 3; ++c) {
+            for (int k = 0; k < vf[c].n; ++k) fa[6 * vf[c].face[k] + 2 * c] += vf[c].we[k] * ce;
+            for (int k = 0; k < vf[c].n; ++k) fa[6 * vf[c].face[k] + 2 * c + 1] += vf[c].w[k] * ce * vr[c];
+          }
+        }
+        if (heat_) {
+          const Real kg = pr.k(Tg), re = p.d[i] * e * r * slip / mu, prn = mu * pr.cfg.cp / kg;
+          const Real hA = gunn_nusselt(e, re, prn) * kg / p.d[i] * M_PI * p.d[i] * p.d[i];
+          const Real mc = p.m[i] * p.cp[i];
+          const Real he = effective(hA, mc, dt, Relaxation(hA, mc, dt));
+          h_eff_[i] = he;
+          for_cells<S>(s.cell, cells_, [&](std::ptrdiff_t c, Real w) {
+            ca[3 * c + 1] += w * he;
+            ca[3 * c + 2] += w * he * p.T[i];
+          });
+        }
       }
-    }
+    });
   }
   const Real Vc = g.cell_volume();
   if (heat_) {
@@ -413,33 +480,37 @@ void Coupler::exchange(Real dt) {
   const Raw U[3] = {{gas_.u(0).l, true}, {gas_.u(1).l, true}, {gas_.u(2).l, true}};
   const Raw eps(gas_.eps().l, true);
   double loc[7] = {0, 0, 0, 0, 0, 0, 0};
-  for (size_t i = 0; i < n; ++i) {
-    const Stencil& s = stencils_[i];
-    const Real V = particles::sphere_volume(p.d[i]);
-    Vec3 F{0, 0, 0};
-    const Vec3 gp = gpf ? grad_p(s.cell, s.face, faces_, cells_, gpf) : Vec3{0, 0, 0};
-    for (int c = 0; c < 3; ++c) {
-      Real u = 0;
-      for_velocity_faces(s.cell, s.face, c, faces_, cells_, eps.data(), e_[i],
-                         [&](std::ptrdiff_t f, Real w) { u += w * U[c][f]; });
-      const Real fd = c_eff_[i] * (u - v_ref_[i][c]);
-      const Real fp = -V * gp[c];
-      F[c] = fd + fp;
-      loc[c] += dt * fd;
-      loc[3 + c] += dt * fp;
+  with_shape(g.cells(), [&](auto shape) {
+    using S = decltype(shape);
+    for (size_t i = 0; i < n; ++i) {
+      const Stencil& s = stencils_[i];
+      const Real V = particles::sphere_volume(p.d[i]);
+      Vec3 F{0, 0, 0};
+      const Vec3 gp = gpf ? grad_p<S>(s.cell, s.face, faces_, cells_, gpf) : Vec3{0, 0, 0};
+      for_components([&](auto cc) {
+        constexpr int c = cc;
+        Real u = 0;
+        for_velocity_faces<S, c>(s.cell, s.face, faces_, cells_, eps.data(), e_[i],
+                                 [&](std::ptrdiff_t f, Real, Real we) { u += we * U[c][f]; });
+        const Real fd = c_eff_[i] * (u - v_ref_[i][c]);
+        const Real fp = -V * gp[c];
+        F[c] = fd + fp;
+        loc[c] += dt * fd;
+        loc[3 + c] += dt * fp;
+      });
+      if (p.coupled()) {
+        p.fe[i] = F;
+        p.fn[i] = {0, 0, 0};  // the DEM sums the other forces over the coming sub-steps
+      }
+      if (heat_) {
+        Real Tg = 0;
+        for_cells<S>(s.cell, cells_, [&](std::ptrdiff_t c, Real w) { Tg += w * T[c]; });
+        const Real q = dt * h_eff_[i] * (Tg - p.T[i]);
+        p.T[i] += q / (p.m[i] * p.cp[i]);
+        loc[6] += q;
+      }
     }
-    if (p.coupled()) {
-      p.fe[i] = F;
-      p.fn[i] = {0, 0, 0};  // the DEM sums the other forces over the coming sub-steps
-    }
-    if (heat_) {
-      Real Tg = 0;
-      for_cells(s.cell, cells_, [&](std::ptrdiff_t c, Real w) { Tg += w * T[c]; });
-      const Real q = dt * h_eff_[i] * (Tg - p.T[i]);
-      p.T[i] += q / (p.m[i] * p.cp[i]);
-      loc[6] += q;
-    }
-  }
+  });
   acc_dt_ = dt;
   CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, loc, 7, MPI_DOUBLE, MPI_SUM, g.comm()));
   totals_.drag_impulse = {loc[0], loc[1], loc[2]};

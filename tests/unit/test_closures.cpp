@@ -79,11 +79,25 @@ TEST(Kernel, WeightsSumToOneAndMatchTheHatIntegral) {
   const AxisWeights c = k.cells(1, 0.003);
   EXPECT_EQ(c.count, 1);
   EXPECT_EQ(c.w[0], 1.0);
-  // faces: interior faces only, summing to 1; none across a single cell
-  const AxisWeights f = k.faces(0, 0.002);
-  double s3 = 0;
-  for (int i = 0; i < f.count; ++i) s3 += f.w[i];
-  EXPECT_NEAR(s3, 1, 1e-15);
-  EXPECT_GE(f.first, 1);
+  // the window is 3 cells at the far wall too, the cell out of reach weighted exactly 0
+  const AxisWeights e = k.cells(0, 0.099);
+  ASSERT_EQ(e.count, 3);
+  EXPECT_EQ(e.first, 7);
+  EXPECT_EQ(e.w[0], 0.0);
+  EXPECT_NEAR(e.w[1] + e.w[2], 1, 1e-15);
+  // faces: the window's 4 faces summing to 1, the wall faces (0 and 10) taking nothing; none across a
+  // single cell
+  for (const double x : {0.002, 0.099}) {
+    const AxisWeights f = k.faces(0, x);
+    ASSERT_EQ(f.count, 4);
+    double s3 = 0;
+    for (int i = 0; i < f.count; ++i) {
+      s3 += f.w[i];
+      if (f.first + i == 0 || f.first + i == 10) {
+        EXPECT_EQ(f.w[i], 0.0);
+      }
+    }
+    EXPECT_NEAR(s3, 1, 1e-15);
+  }
   EXPECT_EQ(k.faces(1, 0.003).count, 0);
 }

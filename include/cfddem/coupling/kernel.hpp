@@ -32,6 +32,9 @@ class Kernel {
   }
   Real half_width(int d) const { return b_[d]; }
 
+  // Along a direction of at least 3 cells the window is always 3 cells (own - 1 .. own + 1, moved inwards
+  // at the domain faces, the cells out of the kernel's reach weighted exactly 0) and its faces 4, so that
+  // the coupling's loops have fixed trip counts (coupler.cpp, Shape).
   AxisWeights cells(int d, Real x) const {
     AxisWeights a;
     if (n_[d] == 1) {
@@ -40,18 +43,22 @@ class Kernel {
       return a;
     }
     const Int own = std::clamp<Int>(static_cast<Int>(std::floor((x - lo_[d]) / h_[d])), 0, n_[d] - 1);
-    a.first = std::max<Int>(0, own - 1);
-    const Int last = std::min<Int>(n_[d] - 1, own + 1);
-    a.count = static_cast<int>(last - a.first + 1);
+    const Int reach_lo = std::max<Int>(0, own - 1), reach_hi = std::min<Int>(n_[d] - 1, own + 1);
+    const bool fixed = n_[d] >= 3;
+    a.first = fixed ? std::clamp<Int>(own - 1, 0, n_[d] - 3) : reach_lo;
+    a.count = fixed ? 3 : static_cast<int>(reach_hi - reach_lo + 1);
     const Real hi = lo_[d] + n_[d] * h_[d], b = b_[d];
     // the mirror images across the domain faces matter only within b of a face
     const Real img[3] = {x, 2 * lo_[d] - x, 2 * hi - x};
     const int images = x - lo_[d] < b || hi - x < b ? 3 : 1;
     Real sum = 0;
     for (int k = 0; k < a.count; ++k) {
-      const Real f0 = lo_[d] + (a.first + k) * h_[d], f1 = f0 + h_[d];
+      const Int cell = a.first + k;
       Real w = 0;
-      for (int m = 0; m < images; ++m) w += cdf((f1 - img[m]) / b) - cdf((f0 - img[m]) / b);
+      if (cell >= reach_lo && cell <= reach_hi) {
+        const Real f0 = lo_[d] + cell * h_[d], f1 = f0 + h_[d];
+        for (int m = 0; m < images; ++m) w += cdf((f1 - img[m]) / b) - cdf((f0 - img[m]) / b);
+      }
       a.w[k] = w;
       sum += w;
     }
@@ -59,18 +66,24 @@ class Kernel {
     return a;
   }
 
-  // Interior faces of direction d (1..n_d-1) with their weights; count 0 if there are none.
+  // The faces of direction d around the cells' window with their weights: along a direction of at least
+  // 3 cells all 4 faces of the window, the domain's boundary faces (0 and n_d) weighted 0; otherwise the
+  // interior faces (1..n_d-1) only; count 0 if there are none.
   AxisWeights faces(int d, Real x) const { return faces(d, cells(d, x)); }
   // The same from the particle's cell weights along d.
   AxisWeights faces(int d, const AxisWeights& c) const {
     AxisWeights a;
+    if (n_[d] == 1) return a;
+    const bool fixed = n_[d] >= 3;
+    const Int j0 = fixed ? c.first : std::max<Int>(1, c.first), j1 = fixed ? c.first + c.count : std::min<Int>(n_[d] - 1, c.first + c.count);
     Real sum = 0;
-    for (Int j = std::max<Int>(1, c.first); j <= std::min<Int>(n_[d] - 1, c.first + c.count); ++j) {
+    a.first = j0;
+    for (Int j = j0; j <= j1; ++j) {
       const Real wm = j - 1 >= c.first && j - 1 < c.first + c.count ? c.w[j - 1 - c.first] : 0;
       const Real wp = j >= c.first && j < c.first + c.count ? c.w[j - c.first] : 0;
-      if (a.count == 0) a.first = j;
-      a.w[a.count++] = 0.5 * (wm + wp);
-      sum += 0.5 * (wm + wp);
+      const Real w = j == 0 || j == n_[d] ? 0 : 0.5 * (wm + wp);
+      a.w[a.count++] = w;
+      sum += w;
     }
     if (sum <= 0) return AxisWeights{};
     for (int k = 0; k < a.count; ++k) a.w[k] /= sum;
