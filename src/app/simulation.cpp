@@ -331,6 +331,7 @@ RunSummary Simulation::run(Real t_stop) {
   constexpr Phase kReported[] = {Phase::Deposit, Phase::Gas, Phase::Exchange, Phase::DEM, Phase::Halo, Phase::Rebuild};
   double phase0[std::size(kReported)];
   for (size_t k = 0; k < std::size(kReported); ++k) phase0[k] = profile::seconds(kReported[k]);
+  const long long rebuilds0 = dem_ ? dem_->rebuilds() : 0;
   RunSummary sum;
   int size = 1;
   MPI_Comm_size(comm_, &size);
@@ -492,6 +493,7 @@ RunSummary Simulation::run(Real t_stop) {
   double* phase_sum[] = {&sum.deposit_seconds, &sum.gas_seconds, &sum.exchange_seconds, &sum.dem_seconds,
                          &sum.halo_seconds, &sum.rebuild_seconds};
   for (size_t k = 0; k < std::size(kReported); ++k) *phase_sum[k] = profile::seconds(kReported[k]) - phase0[k];
+  if (dem_) sum.rebuilds = dem_->rebuilds() - rebuilds0;
   static_assert(offsetof(RunSummary, rebuild_seconds) - offsetof(RunSummary, deposit_seconds) == 5 * sizeof(double));
   CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &sum.deposit_seconds, 6, MPI_DOUBLE, MPI_MAX, comm_));
   if (opt_.progress) {
@@ -501,9 +503,9 @@ RunSummary Simulation::run(Real t_stop) {
                        sum.max_mass_residual));
     if (dem_)
       log0(comm_, format("  wall time by phase (largest over ranks): deposit %.2f s, gas %.2f s, exchange %.2f s, "
-                         "DEM %.2f s (%lld sub-steps; halo updates %.2f s, rebuilds and migration %.2f s)\n",
+                         "DEM %.2f s (%lld sub-steps; halo updates %.2f s, %lld rebuilds with migration %.2f s)\n",
                          sum.deposit_seconds, sum.gas_seconds, sum.exchange_seconds, sum.dem_seconds, sum.dem_steps,
-                         sum.halo_seconds, sum.rebuild_seconds));
+                         sum.halo_seconds, sum.rebuilds, sum.rebuild_seconds));
     if (snap_) log0(comm_, "  results: " + cfg_.output.directory + "/fields.xdmf (open in ParaView), " +
                                cfg_.output.directory + "/monitors.csv\n");
   }

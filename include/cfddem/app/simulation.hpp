@@ -20,6 +20,7 @@ struct RunSummary {
   Int ksp_its = 0;
   Real max_mass_residual = 0;
   long long dem_steps = 0;
+  long long rebuilds = 0;  // neighbour-list rebuilds in this run
   // Wall time by phase, the largest over ranks [s]: particle sources to the grid, gas step, gas state to
   // the particles, DEM sub-steps (of which: halo updates between rebuilds, and rebuilds with migration).
   double deposit_seconds = 0, gas_seconds = 0, exchange_seconds = 0, dem_seconds = 0, halo_seconds = 0,

@@ -27,8 +27,11 @@ struct AxisWeights {
 class Kernel {
  public:
   // fraction: b_d / h_d in (0, 1].
-  Kernel(const grid::Grid& g, Real fraction) : lo_(g.origin()), h_(g.h()), n_(g.cells()) {
-    for (int d = 0; d < 3; ++d) b_[d] = fraction * h_[d];
+  Kernel(const grid::Grid& g, Real fraction) : lo_(g.origin()), h_(g.h()), n_(g.cells()), inv_fraction_(1 / fraction) {
+    for (int d = 0; d < 3; ++d) {
+      b_[d] = fraction * h_[d];
+      inv_h_[d] = 1 / h_[d];
+    }
   }
   Real half_width(int d) const { return b_[d]; }
 
@@ -42,7 +45,8 @@ class Kernel {
       a.w[0] = 1;
       return a;
     }
-    const Int own = std::clamp<Int>(static_cast<Int>(std::floor((x - lo_[d]) / h_[d])), 0, n_[d] - 1);
+    const Real u = (x - lo_[d]) * inv_h_[d];  // the position in cells
+    const Int own = std::clamp<Int>(static_cast<Int>(std::floor(u)), 0, n_[d] - 1);
     const Int reach_lo = std::max<Int>(0, own - 1), reach_hi = std::min<Int>(n_[d] - 1, own + 1);
     const bool fixed = n_[d] >= 3;
     a.first = fixed ? std::clamp<Int>(own - 1, 0, n_[d] - 3) : reach_lo;
@@ -52,15 +56,25 @@ class Kernel {
     const Real img[3] = {x, 2 * lo_[d] - x, 2 * hi - x};
     const int images = x - lo_[d] < b || hi - x < b ? 3 : 1;
     Real sum = 0;
-    for (int k = 0; k < a.count; ++k) {
-      const Int cell = a.first + k;
-      Real w = 0;
-      if (cell >= reach_lo && cell <= reach_hi) {
-        const Real f0 = lo_[d] + cell * h_[d], f1 = f0 + h_[d];
-        for (int m = 0; m < images; ++m) w += cdf((f1 - img[m]) / b) - cdf((f0 - img[m]) / b);
+    if (images == 1) {  // away from the domain faces: the kernel's integral up to each face of the window once
+      Real F[4];
+      for (int k = 0; k <= a.count; ++k) F[k] = cdf((static_cast<Real>(a.first + k) - u) * inv_fraction_);
+      for (int k = 0; k < a.count; ++k) {
+        const Int cell = a.first + k;
+        a.w[k] = cell >= reach_lo && cell <= reach_hi ? F[k + 1] - F[k] : 0;
+        sum += a.w[k];
       }
-      a.w[k] = w;
-      sum += w;
+    } else {
+      for (int k = 0; k < a.count; ++k) {
+        const Int cell = a.first + k;
+        Real w = 0;
+        if (cell >= reach_lo && cell <= reach_hi) {
+          const Real f0 = lo_[d] + cell * h_[d], f1 = f0 + h_[d];
+          for (int m = 0; m < images; ++m) w += cdf((f1 - img[m]) / b) - cdf((f0 - img[m]) / b);
+        }
+        a.w[k] = w;
+        sum += w;
+      }
     }
     for (int k = 0; k < a.count; ++k) a.w[k] /= sum;
     return a;
@@ -97,8 +111,9 @@ class Kernel {
     if (u >= 1) return 1;
     return u < 0 ? 0.5 * (1 + u) * (1 + u) : 1 - 0.5 * (1 - u) * (1 - u);
   }
-  Vec3 lo_, h_, b_;
+  Vec3 lo_, h_, b_, inv_h_;
   Int3 n_;
+  Real inv_fraction_;
 };
 
 }  // namespace cfddem::coupling
