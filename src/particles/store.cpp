@@ -1,6 +1,8 @@
 #include "cfddem/particles/store.hpp"
 
 #include <cmath>
+#include <cstring>
+#include <type_traits>
 #include <stdexcept>
 
 namespace cfddem::particles {
@@ -37,8 +39,15 @@ void ParticleStore::move(size_t src, size_t dst) {
 
 void ParticleStore::permute_owned(const std::vector<std::uint32_t>& order) {
   if (order.size() != n_owned_) throw std::logic_error("ParticleStore::permute_owned");
+  // Through one scratch buffer that keeps its memory: a fresh copy per attribute and rebuild (megabytes,
+  // mapped anew above glibc's mmap threshold) cost more in page faults than the permutation itself.
   visit([&](const AttributeInfo&, auto& a) {
-    std::vector<typename std::decay_t<decltype(a)>::value_type> old(a.begin(), a.begin() + n_owned_);
+    using T = typename std::decay_t<decltype(a)>::value_type;
+    static_assert(std::is_trivially_copyable_v<T> && alignof(T) <= alignof(Real));
+    const size_t words = (n_owned_ * sizeof(T) + sizeof(Real) - 1) / sizeof(Real);
+    if (scratch_.size() < words) scratch_.resize(words);
+    T* old = reinterpret_cast<T*>(scratch_.data());
+    std::memcpy(static_cast<void*>(old), a.data(), n_owned_ * sizeof(T));
     for (size_t k = 0; k < order.size(); ++k) a[k] = old[order[k]];
   });
 }
@@ -46,6 +55,7 @@ void ParticleStore::permute_owned(const std::vector<std::uint32_t>& order) {
 size_t ParticleStore::bytes() const {
   size_t b = 0;
   visit([&b](const AttributeInfo&, const auto& a) { b += a.capacity() * sizeof(a[0]); });
+  b += scratch_.capacity() * sizeof(Real);
   return b;
 }
 

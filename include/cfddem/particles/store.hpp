@@ -125,6 +125,7 @@ class ParticleStore {
   }
   bool thermal_, coupled_;
   size_t n_owned_ = 0;
+  std::vector<Real> scratch_;  // permute_owned's copy of one attribute, kept between calls
 };
 
 }  // namespace cfddem::particles
