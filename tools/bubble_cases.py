@@ -64,7 +64,7 @@ coupling: {{drag: {v.get('drag', 'gidaspow')}, heat: gunn{kernel}}}
 """
 
 
-# How robust is the 300 K bubble (docs/bubbles.md, "Robustness"): the 3 mm, 300 K injection from the same
+# How robust is the 300 K bubble (docs/bubbles.md, the section of that name): the 3 mm, 300 K injection from the same
 # prepared bed to 0.25 s, one of the choices the paper leaves open changed at a time (wall friction,
 # stiffness, drag law, kernel width). The base is 3mm_300K.yaml (walls as particles, mu_f 0.1; k_n 1e4;
 # gidaspow; kernel width 1).
