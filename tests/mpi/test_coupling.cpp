@@ -11,11 +11,11 @@ using namespace cfddem;
 
 namespace {
 
-// A closed box of air at 300 K with 300 hot (400 K), moving 2 mm glass spheres.
-config::CaseConfig hot_box(double dt) {
+// A closed box of air at 300 K with 300 hot (400 K), moving 2 mm glass spheres, on cells "nx, ny, nz".
+config::CaseConfig hot_box(double dt, const char* cells = "6, 6, 6") {
   return test::make_case(format(R"(
 domain: {size: [0.04, 0.04, 0.04]}
-grid: {cells: [6, 6, 6]}
+grid: {cells: [%s]}
 initial: {temperature: 300}
 time: {end: 1, dt: %g}
 particles:
@@ -24,14 +24,13 @@ particles:
        insert: random, region: {min: [0, 0, 0], max: [0.04, 0.04, 0.04]}, count: 300, seed: 3}
   contact: {k_n: 7000, e_n: 0.9, beta_0: 0.33, mu_f: 0.1}
 coupling: {drag: gidaspow, heat: gunn}
-)", dt));
+)", cells, dt));
 }
 
-}  // namespace
-
-TEST(Coupling, VolumeMomentumAndHeatAreExchangedExactly) {
+// Volume, momentum and heat exchanged exactly in one flow step on the given cells.
+void exchanged_exactly(const char* cells) {
   const double dt = 1e-4;
-  auto cfg = hot_box(dt);
+  auto cfg = hot_box(dt, cells);
   app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
   ASSERT_NE(sim.coupler(), nullptr);
   const grid::Grid& g = sim.gas().grid();
@@ -55,6 +54,13 @@ TEST(Coupling, VolumeMomentumAndHeatAreExchangedExactly) {
   double dm = 0;
   for (int c = 0; c < 3; ++c) {
     EXPECT_GT(std::abs(tot.drag_impulse[c]), 1e-6 * scale) << c;  // the exchange is not trivially zero
+    if (g.cells()[c] == 1) {
+      // One cell between two walls has no gas velocity along c: the particles relax towards the gas at
+      // rest (against their velocity, v_y = -0.2 m/s) and the walls take the reaction; the gas loses none.
+      EXPECT_EQ(gas_loss[c], 0) << c;
+      EXPECT_GT(tot.drag_impulse[c], 0) << c;
+      continue;
+    }
     // round-off: the same face weights on both sides, summed in another order
     EXPECT_NEAR(tot.drag_impulse[c], gas_loss[c], 1e-14 * scale) << c;
     dm = std::max(dm, std::abs(tot.drag_impulse[c] - gas_loss[c]) / scale);
@@ -63,9 +69,18 @@ TEST(Coupling, VolumeMomentumAndHeatAreExchangedExactly) {
   EXPECT_LT(tot.heat, 0);  // hot particles give heat to the gas
   EXPECT_NEAR(tot.heat, heat_gas, 1e-13 * std::abs(tot.heat));
   if (test::rank_of(PETSC_COMM_WORLD) == 0)
-    std::printf("  exchange: solids volume %.1e, drag impulse %.1e of the particles' momentum, heat %.1e (relative)\n",
-                vs / vp - 1, dm, tot.heat / heat_gas - 1);
+    std::printf("  exchange (%s cells): solids volume %.1e, drag impulse %.1e of the particles' momentum, heat %.1e "
+                "(relative)\n", cells, vs / vp - 1, dm, tot.heat / heat_gas - 1);
 }
+
+}  // namespace
+
+// The coupling's loops are compiled per stencil shape (coupler.cpp, Shape): 3 x 3 x 3 here, a pseudo-2-D
+// 3 x 1 x 3 (whose one-cell direction exchanges no momentum with the gas), and an axis of 2 cells, which
+// takes the general loops with counts known at run time.
+TEST(Coupling, VolumeMomentumAndHeatAreExchangedExactly) { exchanged_exactly("6, 6, 6"); }
+TEST(Coupling, ExchangedExactlyOnAPseudo2DGrid) { exchanged_exactly("6, 1, 6"); }
+TEST(Coupling, ExchangedExactlyWithAnAxisOfTwoCells) { exchanged_exactly("2, 6, 6"); }
 
 namespace {
 
