@@ -48,6 +48,11 @@ cfd_test(bubble_cases_valid COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}
                                     ${_cfddem} ${PROJECT_SOURCE_DIR}/cases/bubble PROPERTIES PROCESSORS 2 TIMEOUT 600)
 cfd_test(output_xdmf_readback COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_output.py ${_cfddem} .)
 
+# The log: the time step reported when it changes by more than a factor 1.5, the summary of the steps by
+# limit at the end, --quiet.
+cfd_test(cli_log_and_quiet COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_log.py ${MPIEXEC_EXECUTABLE}
+                                   ${_cfddem} ${_data}/restart_jet.yaml PROPERTIES PROCESSORS 2 TIMEOUT 300)
+
 # PETSc options reach PETSc from the case's petsc: section and from the command line.
 cfd_test(cli_petsc_section COMMAND ${_expect} 0 "Linear solve converged due to"
                                    ${_mpirun} 2 --oversubscribe ${_cfddem} ${_data}/tiny.yaml)

@@ -26,6 +26,7 @@ const char* kUsage =
     "                     taken, but everything the run sets up first is checked: the grid and its split\n"
     "                     between the ranks (run under mpirun -np N to check N), the particles (groups and\n"
     "                     particles.file), cells against particle sizes, the skin, dt against t_c\n"
+    "  --quiet            print only warnings, errors and the summary at the end (no progress lines)\n"
     "  --schema           print the case-format reference (Markdown, as in docs/case-format.md)\n"
     "  --version          print the version\n"
     "  --help             print this help\n"
@@ -81,7 +82,7 @@ int main(int argc, char** argv) {
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   std::string case_path, restart;
-  bool check = false;
+  bool check = false, quiet = false;
   bool usage_error = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -102,6 +103,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (a == "--check") { check = true; continue; }
+    if (a == "--quiet") { quiet = true; continue; }
     if (a == "--restart") {
       if (i + 1 >= argc || argv[i + 1][0] == '-') {
         if (rank == 0) std::cerr << "cfddem: error: --restart needs a checkpoint file (--restart out/checkpoint.h5)\n";
@@ -115,7 +117,7 @@ int main(int argc, char** argv) {
     // cfddem, and must not reach PETSc, which would ignore it and run the case as if it were not there.
     if (a.rfind("--", 0) == 0) {
       if (rank == 0) std::cerr << "cfddem: error: unknown option '" << a << "' (cfddem's options: --restart, --check, "
-                                  "--schema, --version, --help; PETSc options take one dash)\n";
+                                  "--quiet, --schema, --version, --help; PETSc options take one dash)\n";
       usage_error = true;
       break;
     }
@@ -164,7 +166,7 @@ int main(int argc, char** argv) {
       ++i;  // and its file
       continue;
     }
-    if (std::string(argv[i]) != "--check" && argv[i] != case_path) petsc_argv.push_back(argv[i]);
+    if (std::string(argv[i]) != "--check" && std::string(argv[i]) != "--quiet" && argv[i] != case_path) petsc_argv.push_back(argv[i]);
   }
   int petsc_argc = static_cast<int>(petsc_argv.size());
   petsc_argv.push_back(nullptr);
@@ -184,7 +186,7 @@ int main(int argc, char** argv) {
       const std::string what = sim.describe();
       if (rank == 0) std::cout << config::resolved_text(cfg) << what;
     } else {
-      Simulation sim(PETSC_COMM_WORLD, cfg, RunOptions{true, true, restart});
+      Simulation sim(PETSC_COMM_WORLD, cfg, RunOptions{true, true, restart, quiet});
       if (sim.run().stop_signal) code = kExitStoppedBySignal;
     }
   } catch (const InputError& e) {  // raised collectively

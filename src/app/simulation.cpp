@@ -118,6 +118,34 @@ std::vector<particles::Id> insert_groups(const config::CaseConfig& cfg, const co
   return first;
 }
 
+// The flow steps of a run by what limited them, for the summary at its end.
+struct StepLimits {
+  struct Count {
+    std::string limit;
+    long long steps = 0;
+  };
+  std::vector<Count> steps;  // in the order the limits first occurred
+  long long total = 0, sub_min = 0, sub_max = 0;
+  Real dt_min = 0, dt_max = 0;
+  void add(const char* limit, Real dt, long long nsub) {
+    auto it = std::find_if(steps.begin(), steps.end(), [&](const Count& c) { return c.limit == limit; });
+    if (it == steps.end()) it = steps.insert(steps.end(), Count{limit, 0});
+    ++it->steps;
+    dt_min = total ? std::min(dt_min, dt) : dt;
+    dt_max = total ? std::max(dt_max, dt) : dt;
+    sub_min = total ? std::min(sub_min, nsub) : nsub;
+    sub_max = total ? std::max(sub_max, nsub) : nsub;
+    ++total;
+  }
+  std::string summary() const {
+    std::string s = format("flow steps: dt %.3e to %.3e s; limit", dt_min, dt_max);
+    for (size_t k = 0; k < steps.size(); ++k)
+      s += format("%s %s %.0f %%", k ? "," : "", steps[k].limit.c_str(), 100.0 * steps[k].steps / total);
+    if (sub_max > 0) s += format("; DEM sub-steps %lld to %lld per flow step", sub_min, sub_max);
+    return s + " (steps shortened to land on output times not counted)";
+  }
+};
+
 }  // namespace
 
 void install_stop_handlers() {
@@ -335,7 +363,9 @@ RunSummary Simulation::run(Real t_stop) {
   RunSummary sum;
   int size = 1;
   MPI_Comm_size(comm_, &size);
-  if (opt_.progress) {
+  // --quiet: no banner, time-step lines or progress lines; the summary at the end stays
+  const bool chatty = opt_.progress && !opt_.quiet;
+  if (chatty) {
     const Int3& n = grid_->cells();
     log0(comm_, format("cfddem %s: %s\n  grid %d x %d x %d cells (%lld) on %d rank%s, pressure preconditioner: %s\n",
                        CFDDEM_VERSION, cfg_.title.empty() ? cfg_.file.c_str() : cfg_.title.c_str(),
@@ -352,7 +382,7 @@ RunSummary Simulation::run(Real t_stop) {
   const Real out_dt = cfg_.output.interval, mon_dt = cfg_.output.monitor_interval;
   const Real eps_t = 1e-12 * std::max<Real>(1, t_end);
   if (t_ >= t_end - eps_t && step_ > 0) {  // restarted from the end: nothing is repeated
-    if (opt_.progress) log0(comm_, format("t = %.6e s is already time.end: nothing to do\n", t_));
+    if (chatty) log0(comm_, format("t = %.6e s is already time.end: nothing to do\n", t_));
     sum.t = t_;
     return sum;
   }
@@ -361,8 +391,12 @@ RunSummary Simulation::run(Real t_stop) {
   const Real t_begin = t_;  // 0, or the restart's time
   int rank = 0;
   MPI_Comm_rank(comm_, &rank);
-  const char* last_limit = "";
-  long long last_nsub = 0;
+  // The flow step is reported when it changes by more than a factor kReportFactor from the one last
+  // reported (not at every switch between two limits of about the same size); the end of the run
+  // summarises the steps by limit.
+  constexpr Real kReportFactor = 1.5;
+  Real reported_dt = 0;
+  StepLimits limits;
   Real& dt = dt_;
   // Monitor rows and bubble rows at their times (each time once, also across a restart).
   auto record_monitors = [&] {
@@ -391,17 +425,16 @@ RunSummary Simulation::run(Real t_stop) {
     const bool moving = dem_ && !cfg_.particles.frozen;
     auto substeps = [&](Real h) { return std::max(1LL, static_cast<long long>(std::ceil(h / dem_dt_ * (1 - 1e-12)))); };
     const long long nsub = moving ? substeps(dt) : 0;
-    // reported when the flow step's limit or the sub-step count of a full step changes (not for the short
-    // steps that land on output times)
+    // (the short steps that land on output times are neither reported nor counted)
     const long long nsub_full = moving ? substeps(lim.dt) : 0;
-    if (opt_.progress && (std::string(lim.limit) != last_limit || nsub_full != last_nsub)) {
+    if (dt == lim.dt) limits.add(lim.limit, dt, nsub);
+    if (chatty && (reported_dt == 0 || lim.dt > kReportFactor * reported_dt || lim.dt * kReportFactor < reported_dt)) {
       std::string sub;
       if (moving)
         sub = format("; DEM %lld sub-steps of %.4e s (limit %.4e s from the collision time)", nsub_full,
                      lim.dt / nsub_full, dem_dt_);
       log0(comm_, format("  dt = %.4e s (%s limit) from step %d%s\n", lim.dt, lim.limit, static_cast<int>(step_), sub.c_str()));
-      last_limit = lim.limit;
-      last_nsub = nsub_full;
+      reported_dt = lim.dt;
     }
     if (coupler_) {
       profile::Scope timed(Phase::Deposit);
@@ -443,7 +476,7 @@ RunSummary Simulation::run(Real t_stop) {
     // collective work that follows runs on every rank or none.
     enum { kShow = 1, kWallCheckpoint = 2, kSigTerm = 4, kSigUsr1 = 8, kSignal = kSigTerm | kSigUsr1 };
     int flags = 0;
-    if (rank == 0 && opt_.progress && (now - last_progress >= cfg_.output.progress_seconds || t_ >= t_end - eps_t))
+    if (rank == 0 && chatty && (now - last_progress >= cfg_.output.progress_seconds || t_ >= t_end - eps_t))
       flags |= kShow;
     if (rank == 0 && cfg_.output.checkpoint_wall_seconds > 0 && now - last_checkpoint_wall >= cfg_.output.checkpoint_wall_seconds)
       flags |= kWallCheckpoint;
@@ -452,7 +485,7 @@ RunSummary Simulation::run(Real t_stop) {
     if (snap_ && (checkpoint_due || (flags & (kWallCheckpoint | kSignal)))) {
       write_checkpoint();
       last_checkpoint_wall = wall_time();
-      if (opt_.progress && (flags & kWallCheckpoint) && !checkpoint_due)
+      if (chatty && (flags & kWallCheckpoint) && !checkpoint_due)
         log0(comm_, format("  checkpoint at t = %.6e s, step %d (output.checkpoint_wall_seconds)\n", t_,
                            static_cast<int>(step_)));
     }
@@ -506,6 +539,7 @@ RunSummary Simulation::run(Real t_stop) {
                          "DEM %.2f s (%lld sub-steps; halo updates %.2f s, %lld rebuilds with migration %.2f s)\n",
                          sum.deposit_seconds, sum.gas_seconds, sum.exchange_seconds, sum.dem_seconds, sum.dem_steps,
                          sum.halo_seconds, sum.rebuilds, sum.rebuild_seconds));
+    if (!limits.steps.empty()) log0(comm_, "  " + limits.summary() + "\n");
     if (snap_) log0(comm_, "  results: " + cfg_.output.directory + "/fields.xdmf (open in ParaView), " +
                                cfg_.output.directory + "/monitors.csv\n");
   }

@@ -39,6 +39,7 @@ struct RunOptions {
   bool write_output = true;  // snapshots, monitors
   bool progress = true;      // progress lines on rank 0
   std::string restart;       // a full checkpoint to continue from (--restart), or empty
+  bool quiet = false;        // --quiet: of the progress output only the summary at the end
 };
 
 class Simulation {
