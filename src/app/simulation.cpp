@@ -226,9 +226,11 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
                                 "particles.file) overlap by more than 1e-6 of a diameter; give the groups regions "
                                 "apart from each other and from the file's bed", cfg_.file.c_str(), n));
     }
-    coupler_ = std::make_unique<coupling::Coupler>(*gas_, *dem_, cfg_);
-    coupler_->deposit_volume();
-    gas_->initialize(true);  // the initial gas state with the particles' gas fraction
+    if (cfg_.gas.model != config::GasModel::None) {
+      coupler_ = std::make_unique<coupling::Coupler>(*gas_, *dem_, cfg_);
+      coupler_->deposit_volume();
+      gas_->initialize(true);  // the initial gas state with the particles' gas fraction
+    }
   }
   if (restart) {
     restore(saved);
@@ -365,12 +367,14 @@ RunSummary Simulation::run(Real t_stop) {
   MPI_Comm_size(comm_, &size);
   // --quiet: no banner, time-step lines or progress lines; the summary at the end stays
   const bool chatty = opt_.progress && !opt_.quiet;
+  const bool gas_model = cfg_.gas.model != config::GasModel::None;  // else the particles alone
   if (chatty) {
     const Int3& n = grid_->cells();
-    log0(comm_, format("cfddem %s: %s\n  grid %d x %d x %d cells (%lld) on %d rank%s, pressure preconditioner: %s\n",
+    const std::string solver = gas_model ? "pressure preconditioner: " + gas_->pressure_pc() : "no gas (gas.model: none)";
+    log0(comm_, format("cfddem %s: %s\n  grid %d x %d x %d cells (%lld) on %d rank%s, %s\n",
                        CFDDEM_VERSION, cfg_.title.empty() ? cfg_.file.c_str() : cfg_.title.c_str(),
                        static_cast<int>(n[0]), static_cast<int>(n[1]), static_cast<int>(n[2]),
-                       grid_->global_cells(), size, size > 1 ? "s" : "", gas_->pressure_pc().c_str()));
+                       grid_->global_cells(), size, size > 1 ? "s" : "", solver.c_str()));
     if (dem_ && cfg_.particles.frozen) {
       log0(comm_, format("  particles: %lld, frozen in place (fixed bed)\n", dem_->stats().count));
     } else if (dem_) {
@@ -413,7 +417,7 @@ RunSummary Simulation::run(Real t_stop) {
   while (t_ < t_end - eps_t) {
     record_monitors();
     gas::TimeStepLimit lim{cfg_.time.dt, "fixed"};
-    if (cfg_.time.dt <= 0) lim = gas_->stable_dt(cfg_.time.cfl, cfg_.time.dt_max);
+    if (cfg_.time.dt <= 0) lim = gas_model ? gas_->stable_dt(cfg_.time.cfl, cfg_.time.dt_max) : gas::TimeStepLimit{cfg_.time.dt_max, "dt_max"};
     dt = lim.dt;
     // land exactly on output times and the end
     if (t_ + dt > t_end) dt = t_end - t_;
@@ -441,7 +445,7 @@ RunSummary Simulation::run(Real t_stop) {
       coupler_->deposit(dt);
     }
     gas::StepInfo info;
-    {
+    if (gas_model) {
       profile::Scope timed(Phase::Gas);
       info = gas_->step(t_, dt);
     }
@@ -506,9 +510,10 @@ RunSummary Simulation::run(Real t_stop) {
         const auto st = dem_->stats();
         dem_part = format("  particles %lld (KE %.3e J, max overlap %.2e d)", st.count, st.kinetic, st.max_overlap);
       }
-      log0(comm_, format("t = %.5e s  step %d  dt = %.3e s  outer %d  KSP %d%s  wall %.1f s  left ~%.1f s\n", t_,
-                         static_cast<int>(step_), dt, static_cast<int>(info.outer), static_cast<int>(info.ksp_its),
-                         dem_part.c_str(), el, frac > 0 ? el * (1 - frac) / frac : 0.0));
+      const std::string gas_part =
+          gas_model ? format("  outer %d  KSP %d", static_cast<int>(info.outer), static_cast<int>(info.ksp_its)) : "";
+      log0(comm_, format("t = %.5e s  step %d  dt = %.3e s%s%s  wall %.1f s  left ~%.1f s\n", t_, static_cast<int>(step_),
+                         dt, gas_part.c_str(), dem_part.c_str(), el, frac > 0 ? el * (1 - frac) / frac : 0.0));
       last_progress = now;
     }
   }
@@ -530,10 +535,14 @@ RunSummary Simulation::run(Real t_stop) {
   static_assert(offsetof(RunSummary, rebuild_seconds) - offsetof(RunSummary, deposit_seconds) == 5 * sizeof(double));
   CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &sum.deposit_seconds, 6, MPI_DOUBLE, MPI_MAX, comm_));
   if (opt_.progress) {
-    log0(comm_, format("done: t = %.6e s in %d steps, %.2f s wall (%.3e s per cell-step); max mass residual %.2e\n",
-                       t_, static_cast<int>(sum.steps), sum.wall_seconds,
-                       sum.wall_seconds / std::max<double>(1, static_cast<double>(sum.steps) * grid_->global_cells()),
-                       sum.max_mass_residual));
+    if (gas_model)
+      log0(comm_, format("done: t = %.6e s in %d steps, %.2f s wall (%.3e s per cell-step); max mass residual %.2e\n",
+                         t_, static_cast<int>(sum.steps), sum.wall_seconds,
+                         sum.wall_seconds / std::max<double>(1, static_cast<double>(sum.steps) * grid_->global_cells()),
+                         sum.max_mass_residual));
+    else
+      log0(comm_, format("done: t = %.6e s in %d steps, %.2f s wall (no gas)\n", t_, static_cast<int>(sum.steps),
+                         sum.wall_seconds));
     if (dem_)
       log0(comm_, format("  wall time by phase (largest over ranks): deposit %.2f s, gas %.2f s, exchange %.2f s, "
                          "DEM %.2f s (%lld sub-steps; halo updates %.2f s, %lld rebuilds with migration %.2f s)\n",

@@ -119,9 +119,12 @@ void declare(Section& s, CaseConfig& cfg) {
             "side by side rather than bottom and top); 0: PETSc decides; their product must be the rank count");
 
   Section& gas = s.section("gas", "gas-phase model and properties");
-  gas.choice("model", cfg.gas.model, {{"compressible", GasModel::Compressible}, {"incompressible", GasModel::Incompressible}})
+  gas.choice("model", cfg.gas.model, {{"compressible", GasModel::Compressible}, {"incompressible", GasModel::Incompressible},
+                                       {"none", GasModel::None}})
       .def(GasModel::Compressible)
-      .help("compressible: ideal gas rho = p M / (R T); incompressible: constant density");
+      .help("compressible: ideal gas rho = p M / (R T); incompressible: constant density; none: no gas, the "
+            "particles alone (DEM only: no gas step, no coupling; the grid only splits the domain between the "
+            "ranks, and the snapshots hold its uniform initial state)");
   gas.flag("energy", cfg.gas.energy).def(true).help("solve the energy equation (eq. 3); false allocates nothing for it");
   gas.real("molar_mass", cfg.gas.molar_mass).def(0.028964).gt(0).unit("kg/mol").help("molar mass (ideal gas law)");
   gas.real("density", cfg.gas.density).def(1.2).gt(0).unit("kg/m^3").help("density of the incompressible gas");
@@ -291,6 +294,27 @@ void declare(Section& s, CaseConfig& cfg) {
       for (int f = 0; f < 6; ++f)
         if (cfg.boundaries.faces[f].kind == FaceKind::Periodic)
           c.fail("particles", "particles with periodic boundaries are not supported yet (boundaries." + std::string(kFaceNames[f]) + ")");
+    if (cfg.gas.model == GasModel::None) {
+      // The particles alone: every key that would describe the gas or the coupling is a mistake here.
+      if (!cfg.particles.any()) c.fail("gas", "gas.model: none needs particles (particles.groups, particles.file or "
+                                              "initial.checkpoint): without gas or particles there is nothing to run");
+      for (const char* k : {"energy", "molar_mass", "density", "cp", "viscosity", "conductivity", "heat_source"})
+        if (c.given(std::string("gas.") + k))
+          c.fail("gas", std::string("gas.") + k + ": gas.model: none has no gas properties; remove the key");
+      for (const char* k : {"pressure", "temperature", "velocity", "regions"})
+        if (c.given(std::string("initial.") + k))
+          c.fail("initial", std::string("initial.") + k + ": gas.model: none has no gas to start; remove the key");
+      if (c.given("coupling"))
+        c.fail("coupling", "coupling: gas.model: none has no gas to couple the particles to; remove the section");
+      for (int f = 0; f < 6; ++f)
+        if (!cfg.boundaries.faces[f].patches.empty())
+          c.fail("boundaries", "boundaries." + std::string(kFaceNames[f]) +
+                                   ".patches: gas.model: none has no gas to inject; remove them");
+      cfg.gas.energy = false;
+      cfg.coupling.drag = Drag::None;
+      cfg.coupling.heat = HeatTransfer::None;
+      cfg.coupling.pressure_force = false;
+    }
     if (cfg.gas.model == GasModel::Incompressible && cfg.gas.heat_source != 0)
       c.fail("gas", "gas.heat_source needs the compressible model (an incompressible gas cannot expand)");
     if (cfg.output.bubbles.interval > 0 && !cfg.gas.energy)

@@ -17,6 +17,19 @@ void fail(const Context& ctx, const YAML::Node& at, const std::string& key, cons
   throw InputError(os.str());
 }
 
+namespace {
+// (yaml-cpp's Node::operator= rebinds the tree it points into, so the walk copy-constructs instead)
+bool has_path(const YAML::Node& n, const std::string& path) {
+  if (!n.IsMap()) return false;
+  const size_t dot = path.find('.');
+  const YAML::Node child = n[path.substr(0, dot)];
+  if (!child) return false;
+  return dot == std::string::npos || has_path(child, path.substr(dot + 1));
+}
+}  // namespace
+
+bool Checker::given(const std::string& path) const { return has_path(node_, path); }
+
 void Checker::fail(const std::string& key, const std::string& message) const {
   YAML::Node at = node_;
   if (node_.IsMap() && node_[key]) at = node_[key];

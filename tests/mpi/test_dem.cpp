@@ -430,3 +430,55 @@ TEST(Dem, ParticleThroughOpenFaceIsCountedAndThroughWallStopsTheRun) {
     }
   }
 }
+
+// A scene without gas (gas.model: none) runs the DEM alone: no gas step and no deposit or exchange, and the
+// particles move exactly as they do with the gas solved beside them but the coupling off (the same flow
+// steps, so the same DEM sub-steps). 300 spheres of 3 mm rain onto the floor of a box split between the
+// ranks and pile up.
+TEST(Dem, SceneWithoutGasRunsTheDemAloneWithTheSameAnswers) {
+  auto scene = [](const char* gas) {
+    return test::make_case(format(R"(
+domain: {size: [0.06, 0.03, 0.12]}
+grid: {cells: [6, 3, 12]}
+%s
+boundaries:
+  z_max: {type: outlet}
+time: {end: 0.3, dt: 1.0e-3}
+particles:
+  groups:
+    - {diameter: 0.003, density: 2500, insert: random, count: 300, seed: 5, velocity: [0.2, 0, -0.5],
+       region: {min: [0, 0, 0.005], max: [0.06, 0.03, 0.06]}}
+  contact: {k_n: 5000, e_n: 0.9, beta_0: 0.33, mu_f: 0.3}
+output: {directory: out/dem_without_gas_%s}
+)", gas, gas[0] ? "coupled_off" : "none"));
+  };
+  std::map<particles::Id, test::PState> st[2];
+  app::RunSummary sum[2];
+  dem::DemStats ds[2];
+  const char* gases[2] = {"gas: {model: none}", "gas: {energy: false}\ncoupling: {drag: none, pressure_force: false}"};
+  for (int k = 0; k < 2; ++k) {
+    auto cfg = scene(gases[k]);
+    app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
+    EXPECT_EQ(sim.coupler() == nullptr, k == 0);
+    sum[k] = sim.run();
+    st[k] = test::gather_all(*sim.dem(), PETSC_COMM_WORLD);
+    ds[k] = sim.dem()->stats();
+  }
+  EXPECT_EQ(sum[0].gas_seconds, 0.0);  // the phase was never entered
+  EXPECT_EQ(sum[0].deposit_seconds + sum[0].exchange_seconds, 0.0);
+  EXPECT_GT(sum[1].gas_seconds, 0.0);
+  EXPECT_EQ(sum[0].dem_steps, sum[1].dem_steps);
+  EXPECT_GT(ds[0].contacts, 100);  // a pile, not a free fall
+  EXPECT_EQ(ds[0].contacts, ds[1].contacts);
+  if (test::rank_of(PETSC_COMM_WORLD) == 0) {
+    ASSERT_EQ(st[0].size(), 300u);
+    ASSERT_EQ(st[1].size(), 300u);
+    for (auto& [id, a] : st[0]) {
+      const auto& b = st[1].at(id);
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_EQ(a.x[c], b.x[c]) << "particle " << id;  // bitwise: the gas never touched the particles
+        ASSERT_EQ(a.v[c], b.v[c]) << "particle " << id;
+      }
+    }
+  }
+}

@@ -30,7 +30,7 @@ struct GridConfig {
   Int3 ranks{0, 0, 0};  // ranks per direction; 0: PETSc decides
 };
 
-enum class GasModel { Compressible, Incompressible };
+enum class GasModel { Compressible, Incompressible, None };
 enum class PropertyModel { Constant, Sutherland };
 
 // mu(T) or k(T): constant, or Sutherland's law value * (T/T_ref)^1.5 (T_ref + S)/(T + S).

@@ -61,6 +61,8 @@ class Checker {
   void require(bool ok, const std::string& key, const std::string& message) const {
     if (!ok) fail(key, message);
   }
+  // Whether the case file gives the key (a dotted path below this section), rather than its default.
+  bool given(const std::string& path) const;
 
  private:
   const Context& ctx_;
