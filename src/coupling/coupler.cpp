@@ -155,13 +155,11 @@ void Coupler::load(const RunState& state) {
   totals_ = ExchangeTotals{{a[0], a[1], a[2]}, {a[3], a[4], a[5]}, a[6]};
 }
 
-Coupler::Stencil Coupler::stencil(const Vec3& x) const {
-  Stencil s;
+void Coupler::stencil(const Vec3& x, Stencil& s) const {
   for (int d = 0; d < 3; ++d) {
-    s.cell[d] = kernel_.cells(d, x[d]);
-    s.face[d] = kernel_.faces(d, s.cell[d]);
+    kernel_.cells(d, x[d], s.cell[d]);
+    kernel_.faces(d, s.cell[d], s.face[d]);
   }
-  return s;
 }
 
 // The weights of every owned particle, once per flow step (positions do not change between deposit and
@@ -170,7 +168,7 @@ void Coupler::update_stencils() {
   const auto& p = dem_.particles();
   if (cfg_.particles.frozen && stencils_.size() == p.n_owned()) return;
   stencils_.resize(p.n_owned());
-  for (size_t i = 0; i < p.n_owned(); ++i) stencils_[i] = stencil(p.x[i]);
+  for (size_t i = 0; i < p.n_owned(); ++i) stencil(p.x[i], stencils_[i]);
 }
 
 namespace {
@@ -361,6 +359,9 @@ void Coupler::deposit(Real dt) {
   v_ref_.resize(n);
   e_.resize(n);
   h_eff_.assign(heat_ ? n : 0, 0);
+  // Without drag or heat transfer the gas fraction is all the gas takes from the particles: no coefficient
+  // is computed (exchange() then moves no momentum through drag).
+  if (drag_ == DragLaw::None && !heat_) return;
   const bool frozen = cfg_.particles.frozen;
   const bool with_gp = cfg_.coupling.pressure_force && !frozen && drag_ != DragLaw::None;
   if (with_gp) update_grad_p();
@@ -470,7 +471,8 @@ void Coupler::exchange(Real dt) {
   const size_t n = p.n_owned();
   if (c_eff_.size() != n || stencils_.size() != n) throw Error("Coupler::exchange without deposit");
   totals_ = ExchangeTotals{};
-  const bool with_gp = cfg_.coupling.pressure_force && p.coupled();
+  const bool with_gp = cfg_.coupling.pressure_force && p.coupled(), with_drag = drag_ != DragLaw::None;
+  if (!with_gp && !with_drag && !heat_) return;  // nothing to exchange (the gas still sees the gas fraction)
   if (with_gp) update_grad_p();
   std::optional<Raw> gpf_raw, T_raw;
   if (with_gp) gpf_raw.emplace(gpl_, true);
@@ -490,9 +492,10 @@ void Coupler::exchange(Real dt) {
       for_components([&](auto cc) {
         constexpr int c = cc;
         Real u = 0;
-        for_velocity_faces<S, c>(s.cell, s.face, faces_, cells_, eps.data(), e_[i],
-                                 [&](std::ptrdiff_t f, Real, Real we) { u += we * U[c][f]; });
-        const Real fd = c_eff_[i] * (u - v_ref_[i][c]);
+        if (with_drag)
+          for_velocity_faces<S, c>(s.cell, s.face, faces_, cells_, eps.data(), e_[i],
+                                   [&](std::ptrdiff_t f, Real, Real we) { u += we * U[c][f]; });
+        const Real fd = with_drag ? c_eff_[i] * (u - v_ref_[i][c]) : 0;
         const Real fp = -V * gp[c];
         F[c] = fd + fp;
         loc[c] += dt * fd;

@@ -74,7 +74,7 @@ class Coupler {
     AxisWeights cell[3];  // cell weights per axis
     AxisWeights face[3];  // face weights of component c along axis c
   };
-  Stencil stencil(const Vec3& x) const;
+  void stencil(const Vec3& x, Stencil& s) const;  // into s, in place
   void update_stencils();
   void reduce_cells(Vec local, Vec global);
   void update_grad_p();

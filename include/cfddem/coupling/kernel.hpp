@@ -40,10 +40,16 @@ class Kernel {
   // the coupling's loops have fixed trip counts (coupler.cpp, Shape).
   AxisWeights cells(int d, Real x) const {
     AxisWeights a;
+    cells(d, x, a);
+    return a;
+  }
+  // The same into a (the coupling fills its stencils in place: no copy of the weights through the stack).
+  void cells(int d, Real x, AxisWeights& a) const {
     if (n_[d] == 1) {
+      a.first = 0;
       a.count = 1;
       a.w[0] = 1;
-      return a;
+      return;
     }
     const Real u = (x - lo_[d]) * inv_h_[d];  // the position in cells
     const Int own = std::clamp<Int>(static_cast<Int>(std::floor(u)), 0, n_[d] - 1);
@@ -77,7 +83,6 @@ class Kernel {
       }
     }
     for (int k = 0; k < a.count; ++k) a.w[k] /= sum;
-    return a;
   }
 
   // The faces of direction d around the cells' window with their weights: along a direction of at least
@@ -87,7 +92,14 @@ class Kernel {
   // The same from the particle's cell weights along d.
   AxisWeights faces(int d, const AxisWeights& c) const {
     AxisWeights a;
-    if (n_[d] == 1) return a;
+    faces(d, c, a);
+    return a;
+  }
+  // The same into a.
+  void faces(int d, const AxisWeights& c, AxisWeights& a) const {
+    a.first = 0;
+    a.count = 0;
+    if (n_[d] == 1) return;
     const bool fixed = n_[d] >= 3;
     const Int j0 = fixed ? c.first : std::max<Int>(1, c.first), j1 = fixed ? c.first + c.count : std::min<Int>(n_[d] - 1, c.first + c.count);
     Real sum = 0;
@@ -99,9 +111,11 @@ class Kernel {
       a.w[a.count++] = w;
       sum += w;
     }
-    if (sum <= 0) return AxisWeights{};
+    if (sum <= 0) {
+      a = AxisWeights{};
+      return;
+    }
     for (int k = 0; k < a.count; ++k) a.w[k] /= sum;
-    return a;
   }
 
  private:
