@@ -7,7 +7,9 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+# (Release is CMake's -O3 -DNDEBUG for GCC; a user's CMAKE_CXX_FLAGS_RELEASE is theirs to set)
+option(CFDDEM_BUILD_TESTS "build the test suite (GoogleTest) and register it with ctest" ON)
+option(CFDDEM_BUILD_BENCHMARKS "build the benchmark drivers of tools/ (cfddem_bench, cfddem_bench_dem)" ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 find_package(MPI REQUIRED COMPONENTS C CXX)
@@ -64,12 +66,39 @@ cfddem_module(app    SOURCES src/app/simulation.cpp src/app/cli.cpp DEPS cfddem_
 add_executable(cfddem src/main.cpp)
 target_link_libraries(cfddem PRIVATE cfddem_app)
 
-add_executable(cfddem_bench tools/bench_gas.cpp)
-target_link_libraries(cfddem_bench PRIVATE cfddem_app)
-add_executable(cfddem_bench_dem tools/bench_dem.cpp)
-target_link_libraries(cfddem_bench_dem PRIVATE cfddem_app)
-
-include(CTest)
-if(BUILD_TESTING)
-  add_subdirectory(tests)
+if(CFDDEM_BUILD_BENCHMARKS)
+  add_executable(cfddem_bench tools/bench_gas.cpp)
+  target_link_libraries(cfddem_bench PRIVATE cfddem_app)
+  add_executable(cfddem_bench_dem tools/bench_dem.cpp)
+  target_link_libraries(cfddem_bench_dem PRIVATE cfddem_app)
 endif()
+
+if(CFDDEM_BUILD_TESTS)
+  include(CTest)
+  if(BUILD_TESTING)
+    add_subdirectory(tests)
+  endif()
+endif()
+
+# Installed: bin/cfddem; share/cfddem/tools (the post-processing scripts, run with /usr/bin/python3 and
+# Debian's python3-numpy, -h5py, -matplotlib), share/cfddem/cases (the cases, to copy and edit) and
+# share/doc/cfddem (README and docs/). The libraries are static and stay in the build.
+include(GNUInstallDirs)
+install(TARGETS cfddem RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY tools/ DESTINATION ${CMAKE_INSTALL_DATADIR}/cfddem/tools USE_SOURCE_PERMISSIONS
+        FILES_MATCHING PATTERN "*.py" PATTERN "liggghts" EXCLUDE)
+install(DIRECTORY cases/ DESTINATION ${CMAKE_INSTALL_DATADIR}/cfddem/cases)
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
+# cpack -G DEB (from the build directory): a package of the above for Debian 12, its library dependencies
+# found by dpkg-shlibdeps.
+set(CPACK_PACKAGE_NAME cfddem)
+set(CPACK_PACKAGE_CONTACT "cfddem developers <cfddem@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "MPI-parallel CFD-DEM for gas-solid fluidized beds with heat transfer")
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "openmpi-bin")
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3-numpy, python3-h5py, python3-matplotlib")
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+include(CPack)

@@ -21,7 +21,7 @@ set -uo pipefail
 (( $# )) || { echo "usage: sbatch jobs/chain.sbatch case.yaml [case.yaml ...]"; exit 1; }
 CASES=("$@")
 cd "$SLURM_SUBMIT_DIR"
-CFDDEM=${CFDDEM:-$SLURM_SUBMIT_DIR/build/cfddem}
+CFDDEM=${CFDDEM:-cfddem}   # from PATH (tools/build installs it), or CFDDEM=/path/to/cfddem
 CHAIN_SCRIPT=${CHAIN_SCRIPT:-$SLURM_SUBMIT_DIR/jobs/chain.sbatch}
 [ -n "${CHAIN_ARGS+set}" ] || CHAIN_ARGS=("${CASES[@]}")   # what the successor is given
 CHAIN_INDEX=${CHAIN_INDEX:-1}

@@ -10,7 +10,7 @@
 #SBATCH --output=cfddem-%j.out
 set -euo pipefail
 CASE=${1:?usage: sbatch jobs/multi-node.sbatch case.yaml}
-CFDDEM=${CFDDEM:-$SLURM_SUBMIT_DIR/build/cfddem}
+CFDDEM=${CFDDEM:-cfddem}   # from PATH (tools/build installs it), or CFDDEM=/path/to/cfddem
 #   module load openmpi petsc hdf5      # the stack cfddem was built with
 export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1
 if [ "$(id -u)" = 0 ]; then export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1; fi

@@ -9,8 +9,8 @@
 #SBATCH --output=cfddem-%j.out
 set -euo pipefail
 CASE=${1:?usage: sbatch jobs/single-node.sbatch case.yaml}
-# Where cfddem was built (the submit directory by default, as with tools/build).
-CFDDEM=${CFDDEM:-$SLURM_SUBMIT_DIR/build/cfddem}
+# cfddem from PATH (tools/build installs it), or CFDDEM=/path/to/cfddem.
+CFDDEM=${CFDDEM:-cfddem}
 # Sites with environment modules load the same MPI and PETSc that cfddem was built with, e.g.:
 #   module load openmpi petsc hdf5
 # One thread per rank: PETSc and the BLAS must not start threads of their own.
