@@ -53,6 +53,10 @@ cfd_test(output_xdmf_readback COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DI
 cfd_test(cli_log_and_quiet COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_log.py ${MPIEXEC_EXECUTABLE}
                                    ${_cfddem} ${_data}/restart_jet.yaml PROPERTIES PROCESSORS 2 TIMEOUT 300)
 
+# cmake --install into a scratch prefix: cfddem runs from PATH there, and the tools and cases are beside it.
+cfd_test(install_runs_from_path
+         COMMAND sh -c "rm -rf prefix && ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix prefix > install.log && test -x prefix/bin/cfddem && test -f prefix/share/cfddem/tools/bubble_figures.py && test -f prefix/share/cfddem/cases/bubble/3mm_700K.yaml && test -f prefix/share/doc/cfddem/case-format.md && PATH=$PWD/prefix/bin:$PATH ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe cfddem --check ${_data}/tiny.yaml | grep -q 'check passed'")
+
 # PETSc options reach PETSc from the case's petsc: section and from the command line.
 cfd_test(cli_petsc_section COMMAND ${_expect} 0 "Linear solve converged due to"
                                    ${_mpirun} 2 --oversubscribe ${_cfddem} ${_data}/tiny.yaml)
