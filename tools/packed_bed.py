@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Packed-bed heating against the two-equation analytical solution (the paper's section 3, eq. 7;
-formulas.md "Packed-bed heating").
+docs/models.md, section 4).
 
   /usr/bin/python3 tools/packed_bed.py out/packed_bed_heating [--case cases/packed_bed_heating/case.yaml]
       [--plot fig.png] [--csv profiles.csv]
@@ -118,7 +118,7 @@ def gunn_nu(eps, re, pr):
 
 
 def self_test():
-    # formulas.md, computed independently
+    # docs/models.md, section 6: computed independently
     for x, y, ts, tps in [(1, 1, 0.654254, 0.345746), (2, 2, 0.603501, 0.396499), (5, 3, 0.298193, 0.185061),
                           (10, 10, 0.544890, 0.455110)]:
         a, b = t_star(x, y), tp_star(x, y)

@@ -242,7 +242,7 @@ void declare(Section& s, CaseConfig& cfg) {
       c.require(q.spacing == 0 || q.spacing >= dmax, "spacing", "lattice spacing must be at least the largest diameter");
     });
   }, "particle groups, each inserted in its own region at the start");
-  Section& con = par.section("contact", "linear spring-dashpot contacts (formulas.md): particle-particle, and walls by default");
+  Section& con = par.section("contact", "linear spring-dashpot contacts (docs/models.md, section 2): particle-particle, and walls by default");
   con.real("k_n", cfg.particles.contact.k_n).def(0).ge(0).unit("N/m").help("normal stiffness; 0: from collision_time");
   con.real("collision_time", cfg.particles.contact.collision_time).def(0).ge(0).unit("s").help("contact duration of two particles of the lightest group, instead of k_n");
   con.real("e_n", cfg.particles.contact.e_n).def(0.9).gt(0).le(1).help("normal restitution coefficient");

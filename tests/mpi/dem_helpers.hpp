@@ -27,7 +27,7 @@ inline DemWorld make_dem(MPI_Comm comm, const Vec3& size, const Int3& cells, con
   return w;
 }
 
-// Glass-like law used by the collision tests (formulas.md: 2 mm glass, k_n = 7000 N/m).
+// Glass-like law used by the collision tests (docs/models.md, section 6: 2 mm glass, k_n = 7000 N/m).
 inline dem::DemParams glass_params(Real e_n, Real beta0, Real mu_f, Vec3 gravity) {
   dem::DemParams p;
   p.law = dem::ContactLaw::make(7000, e_n, beta0, mu_f);

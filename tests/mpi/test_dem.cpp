@@ -1,4 +1,4 @@
-// DEM verification against closed forms (formulas.md "Soft-sphere contact"); every test runs at 1, 2
+// DEM verification against closed forms (docs/models.md, section 2); every test runs at 1, 2
 // and 4 ranks, with the collisions placed on the boundary between rank boxes.
 #include <gtest/gtest.h>
 

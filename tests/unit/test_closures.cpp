@@ -1,4 +1,4 @@
-// Drag laws and Gunn's correlation against the independently computed values of formulas.md, and the
+// Drag laws and Gunn's correlation against the independently computed values of docs/models.md (section 6), and the
 // kernel's weights against exact integrals and its conservation next to walls.
 #include <gtest/gtest.h>
 

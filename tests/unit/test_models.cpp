@@ -31,7 +31,7 @@ TEST(Properties, IdealGasDensity) {
 }
 
 TEST(Porous, ErgunBetaMatchesReferenceValues) {
-  // formulas.md (computed): mu 1.8e-5, rho 1.2, d 1 mm, |u - v| 1 m/s: beta = 3690.0 (eps 0.4),
+  // docs/models.md, section 6 (computed independently): mu 1.8e-5, rho 1.2, d 1 mm, |u - v| 1 m/s: beta = 3690.0 (eps 0.4),
   // 1560.0 (0.6), 555.0 (0.8).
   EXPECT_NEAR(gas::ergun_beta(0.4, 1.8e-5, 1.2, 1.0, 1e-3), 3690.0, 0.05);
   EXPECT_NEAR(gas::ergun_beta(0.6, 1.8e-5, 1.2, 1.0, 1e-3), 1560.0, 0.05);

@@ -22,7 +22,7 @@ with open(out, "w") as f:
     f.write("\nVelocities\n\n")
     for k, i in enumerate(order):
         f.write("%d %.17g %.17g %.17g %.17g %.17g %.17g\n" % (k + 1, v[i, 0], v[i, 1], v[i, 2], w[i, 0], w[i, 1], w[i, 2]))
-# formulas.md, for two particles of the (monodisperse) bed
+# docs/models.md (section 2), for two particles of the (monodisperse) bed
 mab = m.min() / 2
 le, lb = math.log(en), math.log(b0)
 gn = -2 * le * math.sqrt(mab * kn / (math.pi**2 + le**2))

@@ -154,7 +154,7 @@ struct OutputConfig {
   BubblesConfig bubbles;
 };
 
-// Particle-phase contact parameters (formulas.md): k_n given, or derived from a collision time.
+// Particle-phase contact parameters (docs/models.md, section 2): k_n given, or derived from a collision time.
 struct ContactConfig {
   Real k_n = 0;             // normal stiffness [N/m]; 0: from collision_time
   Real collision_time = 0;  // contact duration of two particles of the smallest kind [s]

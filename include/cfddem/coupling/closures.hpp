@@ -1,4 +1,4 @@
-// Interphase closures (formulas.md): drag laws as beta in the paper's eqs. 2 and 6 (the force on particle a
+// Interphase closures (docs/models.md, section 3): drag laws as beta in the paper's eqs. 2 and 6 (the force on particle a
 // is beta V_a / eps_p (u - v_a)), and Gunn's (1978) Nusselt number (eq. 5).
 #pragma once
 #include <algorithm>
