@@ -1,10 +1,49 @@
 find_package(GTest REQUIRED)
 
-add_executable(cfddem_tests mpi_main.cpp unit/test_schema.cpp unit/test_models.cpp unit/test_closures.cpp mpi/test_verification.cpp mpi/test_pressure.cpp mpi/test_dem.cpp mpi/test_coupling.cpp mpi/test_bubbles.cpp mpi/test_stability.cpp mpi/test_balance.cpp)
-target_link_libraries(cfddem_tests PRIVATE cfddem_app GTest::gtest)
+# The unit tests (no MPI communication) and the MPI tests are two binaries; both initialise PETSc, and the
+# unit binary runs as a singleton, without mpirun.
+add_executable(cfddem_unit_tests mpi_main.cpp unit/test_schema.cpp unit/test_models.cpp unit/test_closures.cpp)
+target_link_libraries(cfddem_unit_tests PRIVATE cfddem_app GTest::gtest)
+add_executable(cfddem_mpi_tests mpi_main.cpp mpi/test_verification.cpp mpi/test_pressure.cpp mpi/test_dem.cpp
+               mpi/test_coupling.cpp mpi/test_bubbles.cpp mpi/test_stability.cpp mpi/test_balance.cpp)
+target_link_libraries(cfddem_mpi_tests PRIVATE cfddem_app GTest::gtest)
 
-set(_mpi_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
+# The launcher as FindMPI found it, with its pre-flags; Open MPI also gets --oversubscribe (the suite runs 4
+# and 8 ranks on machines of fewer cores), unless CFDDEM_OVERSUBSCRIBE is OFF.
+option(CFDDEM_OVERSUBSCRIBE "run the MPI tests with Open MPI's --oversubscribe" ON)
+set(_preflags ${MPIEXEC_PREFLAGS})
+execute_process(COMMAND ${MPIEXEC_EXECUTABLE} --version OUTPUT_VARIABLE _mpiexec_version ERROR_QUIET)
+if(CFDDEM_OVERSUBSCRIBE AND _mpiexec_version MATCHES "Open MPI|OpenRTE")
+  list(APPEND _preflags --oversubscribe)
+endif()
 set(_mpirun ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG})  # a list: not inside "sh -c" strings
+string(JOIN " " _preflags_text ${_preflags})
+# Open MPI refuses root unless told so (containers, CI); the Python scripts take the launcher from here
+# (tests/launch.py).
+set(_mpi_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl_vader_single_copy_mechanism=none"
+             "CFDDEM_MPIEXEC=${MPIEXEC_EXECUTABLE}" "CFDDEM_MPIEXEC_NUMPROC_FLAG=${MPIEXEC_NUMPROC_FLAG}"
+             "CFDDEM_MPIEXEC_PREFLAGS=${_preflags_text}")
+
+# The Python of the check scripts: the first of Python3_EXECUTABLE (if given), python3 on PATH and
+# /usr/bin/python3 that imports numpy, h5py and yaml.
+find_program(_python_on_path python3)
+set(CFDDEM_PYTHON "" CACHE FILEPATH "Python for the test scripts (found if empty: the first with numpy, h5py, yaml)")
+if(NOT CFDDEM_PYTHON)
+  foreach(py ${Python3_EXECUTABLE} ${_python_on_path} /usr/bin/python3)
+    execute_process(COMMAND ${py} -c "import numpy, h5py, yaml" RESULT_VARIABLE _rc OUTPUT_QUIET ERROR_QUIET)
+    if(_rc EQUAL 0)
+      set(CFDDEM_PYTHON ${py} CACHE FILEPATH "Python for the test scripts" FORCE)
+      break()
+    endif()
+  endforeach()
+endif()
+if(NOT CFDDEM_PYTHON)
+  message(FATAL_ERROR "no Python with numpy, h5py and yaml for the tests: apt-get install python3-numpy python3-h5py "
+                      "python3-yaml (tools/setup does), or give -DCFDDEM_PYTHON=/path/to/python3")
+endif()
+message(STATUS "cfddem tests: MPI launcher ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} N ${_preflags_text}; Python ${CFDDEM_PYTHON}")
+set(_python ${CFDDEM_PYTHON})
+
 set(_cfddem $<TARGET_FILE:cfddem>)
 set(_data ${CMAKE_CURRENT_SOURCE_DIR}/data)
 # expect.sh CODE PATTERN cmd...: passes only on that exit code and a matching output (ctest's
@@ -21,19 +60,45 @@ function(cfd_test name)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${_mpi_env}" ${T_PROPERTIES})
 endfunction()
 
-# Every MPI test binary runs at 1, 2 and 4 ranks (4 oversubscribes a 2-core machine).
-foreach(np 1 2 4)
-  cfd_test(mpi_np${np} COMMAND ${_mpirun} ${np} --oversubscribe $<TARGET_FILE:cfddem_tests> --gtest_filter=-*Slow.*
-           PROPERTIES PROCESSORS ${np} TIMEOUT 1200)
+# A GoogleTest suite of the MPI binary at each rank count of RANKS: ctest names it mpi_<suite>_np<N>, so a
+# failure names the suite and the rank count.
+function(cfd_mpi_test suite)
+  cmake_parse_arguments(T "" "TIMEOUT" "RANKS" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 1200)
+  endif()
+  foreach(np ${T_RANKS})
+    set(procs ${np})
+    if(procs GREATER 4)
+      set(procs 4)
+    endif()
+    cfd_test(mpi_${suite}_np${np}
+             COMMAND ${_mpirun} ${np} ${_preflags} $<TARGET_FILE:cfddem_mpi_tests> ${MPIEXEC_POSTFLAGS} --gtest_filter=${suite}.*
+             PROPERTIES PROCESSORS ${procs} TIMEOUT ${T_TIMEOUT})
+  endforeach()
+endfunction()
+
+# The unit tests, one ctest per suite, without mpirun.
+set(_unit_suites Schema Properties Porous Closures Kernel)
+foreach(suite ${_unit_suites})
+  cfd_test(unit_${suite} COMMAND $<TARGET_FILE:cfddem_unit_tests> --gtest_filter=${suite}.*)
 endforeach()
 
-# Migration through rank corners needs a 2 x 2 x 2 split: the migration test once more at 8 ranks.
-cfd_test(dem_migration_np8 COMMAND ${_mpirun} 8 --oversubscribe $<TARGET_FILE:cfddem_tests> --gtest_filter=Dem.Migration*
-         PROPERTIES PROCESSORS 2 TIMEOUT 600)
+# Every MPI suite at 1, 2 and 4 ranks (4 oversubscribes a 2-core machine); DemSlow (tens of seconds) at 2.
+set(_mpi_suites Verification PressureSolver Dem Coupling Bubbles Stability Balance)
+foreach(suite ${_mpi_suites})
+  cfd_mpi_test(${suite} RANKS 1 2 4)
+endforeach()
+cfd_mpi_test(DemSlow RANKS 2)
 
-# Long runs (tens of seconds), once at 2 ranks.
-cfd_test(dem_settled_bed_np2 COMMAND ${_mpirun} 2 --oversubscribe $<TARGET_FILE:cfddem_tests> --gtest_filter=DemSlow.*
-         PROPERTIES PROCESSORS 2 TIMEOUT 1200)
+# A suite added to a binary but not above would never run: the binaries' suites must be the lists above.
+cfd_test(unit_suites_registered COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_suites.sh $<TARGET_FILE:cfddem_unit_tests> ${_unit_suites})
+cfd_test(mpi_suites_registered COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_suites.sh $<TARGET_FILE:cfddem_mpi_tests> ${_mpi_suites} DemSlow)
+
+# Migration through rank corners needs a 2 x 2 x 2 split: the migration test once more at 8 ranks.
+cfd_test(mpi_Dem.Migration_np8 COMMAND ${_mpirun} 8 ${_preflags} $<TARGET_FILE:cfddem_mpi_tests> ${MPIEXEC_POSTFLAGS}
+                                       --gtest_filter=Dem.Migration* PROPERTIES PROCESSORS 2 TIMEOUT 600)
+
 
 # The command line: bad input stops with the message and exit code 1, --check prints the resolved case,
 # docs are current.
@@ -42,71 +107,71 @@ cfd_test(cli_bad_key COMMAND ${_expect} 1 "bad_key.yaml:6:3: gas.viscosty: unkno
 cfd_test(cli_check_resolved COMMAND ${_expect} 0 "cfl: 0.5" ${_cfddem} --check ${PROJECT_SOURCE_DIR}/cases/hot_jet/case.yaml)
 cfd_test(docs_case_format_current
          COMMAND sh -c "${_cfddem} --schema | diff -u ${PROJECT_SOURCE_DIR}/docs/case-format.md -")
-cfd_test(bubble_cases_current COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/bubble_cases.py --check)
+cfd_test(bubble_cases_current COMMAND ${_python} ${PROJECT_SOURCE_DIR}/tools/bubble_cases.py --check)
 # every bubble case can run: preparations pass --check at 2 ranks, injections from the bed they read
-cfd_test(bubble_cases_valid COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_bubble_cases.py ${MPIEXEC_EXECUTABLE}
+cfd_test(bubble_cases_valid COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_bubble_cases.py ${MPIEXEC_EXECUTABLE}
                                     ${_cfddem} ${PROJECT_SOURCE_DIR}/cases/bubble PROPERTIES PROCESSORS 2 TIMEOUT 600)
-cfd_test(output_xdmf_readback COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_output.py ${_cfddem} .)
+cfd_test(output_xdmf_readback COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_output.py ${_cfddem} .)
 
 # The log: the time step reported when it changes by more than a factor 1.5, the summary of the steps by
 # limit at the end, --quiet.
-cfd_test(cli_log_and_quiet COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_log.py ${MPIEXEC_EXECUTABLE}
+cfd_test(cli_log_and_quiet COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_log.py ${MPIEXEC_EXECUTABLE}
                                    ${_cfddem} ${_data}/restart_jet.yaml PROPERTIES PROCESSORS 2 TIMEOUT 300)
 
 # cmake --install into a scratch prefix: cfddem runs from PATH there, and the tools and cases are beside it.
 cfd_test(install_runs_from_path
-         COMMAND sh -c "rm -rf prefix && ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix prefix > install.log && test -x prefix/bin/cfddem && test -f prefix/share/cfddem/tools/bubble_figures.py && test -f prefix/share/cfddem/cases/bubble/3mm_700K.yaml && test -f prefix/share/doc/cfddem/case-format.md && PATH=$PWD/prefix/bin:$PATH ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe cfddem --check ${_data}/tiny.yaml | grep -q 'check passed'")
+         COMMAND sh -c "rm -rf prefix && ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix prefix > install.log && test -x prefix/bin/cfddem && test -f prefix/share/cfddem/tools/bubble_figures.py && test -f prefix/share/cfddem/cases/bubble/3mm_700K.yaml && test -f prefix/share/doc/cfddem/case-format.md && PATH=$PWD/prefix/bin:$PATH ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${_preflags_text} cfddem --check ${_data}/tiny.yaml | grep -q 'check passed'")
 
 # PETSc options reach PETSc from the case's petsc: section and from the command line.
 cfd_test(cli_petsc_section COMMAND ${_expect} 0 "Linear solve converged due to"
-                                   ${_mpirun} 2 --oversubscribe ${_cfddem} ${_data}/tiny.yaml)
+                                   ${_mpirun} 2 ${_preflags} ${_cfddem} ${_data}/tiny.yaml)
 cfd_test(cli_log_view COMMAND ${_expect} 0 "Performance Summary"
-                              ${_mpirun} 2 --oversubscribe ${_cfddem} ${_data}/tiny.yaml -log_view)
+                              ${_mpirun} 2 ${_preflags} ${_cfddem} ${_data}/tiny.yaml -log_view)
 
 # A DEM time step above a third of the collision time stops the run with a message naming the key.
 cfd_test(cli_dem_dt_too_large
          COMMAND ${_expect} 1 "particles.dt = 5.000e-05 s is more than a third of the collision time"
-                 ${_mpirun} 2 --oversubscribe ${_cfddem} ${_data}/dem_dt_too_large.yaml)
+                 ${_mpirun} 2 ${_preflags} ${_cfddem} ${_data}/dem_dt_too_large.yaml)
 
 # The paper's packed-bed heating test (section 3): cross-section averaged water temperatures against the
 # two-equation analytical solution, max |dT*| below 0.01 for both phases once the inlet front (a jump the
 # grid cannot carry) has decayed (t >= 2 s).
 cfd_test(packed_bed_heating_np2
-         COMMAND sh -c "rm -rf out/packed_bed_heating && ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe ${_cfddem} ${PROJECT_SOURCE_DIR}/cases/packed_bed_heating/case.yaml && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/packed_bed.py out/packed_bed_heating --from 2 --max 0.01"
+         COMMAND sh -c "rm -rf out/packed_bed_heating && ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${_preflags_text} ${_cfddem} ${PROJECT_SOURCE_DIR}/cases/packed_bed_heating/case.yaml && ${_python} ${PROJECT_SOURCE_DIR}/tools/packed_bed.py out/packed_bed_heating --from 2 --max 0.01"
          PROPERTIES PROCESSORS 2)
 
 # Minimum fluidization (cases/minimum_fluidization, about 7 min at 2 ranks): under a slow velocity ramp the
 # bed pressure drop levels off at the bed weight within 1 % (measured -0.03 %), and u_mf, where the fixed-bed
 # branch meets the plateau, is Ergun's at the bed's own porosity within 3 % (measured -0.3 %); Wen-Yu is reported.
 cfd_test(minimum_fluidization_np2
-         COMMAND sh -c "rm -rf out/minimum_fluidization && ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe ${_cfddem} ${PROJECT_SOURCE_DIR}/cases/minimum_fluidization/case.yaml && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/min_fluidization.py out/minimum_fluidization ${PROJECT_SOURCE_DIR}/cases/minimum_fluidization/case.yaml --plateau-tol 0.01 --umf-tol 0.03"
+         COMMAND sh -c "rm -rf out/minimum_fluidization && ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${_preflags_text} ${_cfddem} ${PROJECT_SOURCE_DIR}/cases/minimum_fluidization/case.yaml && ${_python} ${PROJECT_SOURCE_DIR}/tools/min_fluidization.py out/minimum_fluidization ${PROJECT_SOURCE_DIR}/cases/minimum_fluidization/case.yaml --plateau-tol 0.01 --umf-tol 0.03"
          PROPERTIES PROCESSORS 2 TIMEOUT 2400)
 
 # A run that breaks down stops with the step, the place and the quantity, and leaves its earlier snapshots
 # intact (issue 5's stability requirement).
 cfd_test(breakdown_message_and_intact_output
-         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_breakdown.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
+         COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_breakdown.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
                  ${_data}/breakdown.yaml out/breakdown)
 
 # Inputs that run but would do the wrong thing, and the checks that once happened only at the start of a run:
 # each stops `cfddem --check` with exit 1 and a message naming the file and the key.
-cfd_test(input_errors COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_input_errors.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
+cfd_test(input_errors COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_input_errors.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
          PROPERTIES PROCESSORS 2 TIMEOUT 600)
 
 # Fuzzed case files and particle files (fixed seed): every one ends cleanly, with a message when it is wrong.
-cfd_test(fuzz_inputs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_inputs.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
+cfd_test(fuzz_inputs COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_inputs.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
                              ${PROJECT_SOURCE_DIR} --runs 200
          PROPERTIES PROCESSORS 2 TIMEOUT 600)
 
 # A run stopped and continued with --restart equals the uninterrupted run: bitwise at the same rank count
 # (2, and 4 as 2 x 2), to round-off over the first flow steps at another (1 -> 2, 2 -> 4, 4 -> 1).
 cfd_test(restart_continues_bitwise
-         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_restart.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
+         COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_restart.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
                  ${_data}/restart_jet.yaml
          PROPERTIES PROCESSORS 2 TIMEOUT 600)
 # Killed with SIGKILL six times (three during a checkpoint write) and restarted each time from the newest
 # complete checkpoint: the chain ends bitwise where the uninterrupted run does.
 cfd_test(restart_after_kills
-         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_kill_restart.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
+         COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_kill_restart.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
                  ${_data}/restart_jet.yaml
          PROPERTIES PROCESSORS 2 TIMEOUT 600)

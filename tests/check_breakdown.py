@@ -6,6 +6,7 @@ written before it readable and finite, with fields.xdmf pointing only at files t
   check_breakdown.py MPIEXEC CFDDEM CASE OUTDIR
 """
 import glob
+import launch  # tests/launch.py: the MPI launcher CMake found
 import os
 import re
 import shutil
@@ -17,7 +18,7 @@ import numpy as np
 
 mpiexec, cfddem, case, out = sys.argv[1:5]
 shutil.rmtree(out, ignore_errors=True)
-r = subprocess.run([mpiexec, "-np", "2", "--oversubscribe", cfddem, case], capture_output=True, text=True)
+r = subprocess.run(launch.mpirun(2, mpiexec) + [cfddem, case], capture_output=True, text=True)
 text = r.stdout + r.stderr
 if r.returncode != 3:  # 3: a breakdown, raised on every rank (0 ran on; 2 or a signal: an abort or a crash)
     sys.exit(f"the run exited with {r.returncode}, not 3 (broke down):\n" + text)

@@ -7,6 +7,7 @@ step here instead of the minutes to settle it; only time.end and output.director
 Usage: check_bubble_cases.py MPIEXEC CFDDEM CASEDIR
 """
 import glob
+import launch  # tests/launch.py: the MPI launcher CMake found
 import os
 import subprocess
 import sys
@@ -14,7 +15,7 @@ import sys
 import yaml
 
 mpiexec, cfddem, casedir = sys.argv[1:4]
-mpirun = [mpiexec, "-np", "2", "--oversubscribe", cfddem]
+mpirun = launch.mpirun(2, mpiexec) + [cfddem]
 
 
 def run(args, what):

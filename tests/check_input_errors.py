@@ -6,6 +6,7 @@ time. Run through `cfddem --check` (which sets the run up without stepping), at 
   check_input_errors.py MPIEXEC CFDDEM
 """
 import re
+import launch  # tests/launch.py: the MPI launcher CMake found
 import subprocess
 import sys
 
@@ -86,7 +87,7 @@ for what, old, new, ranks, code, pattern in CASES:
     assert old in BASE, what
     with open("case.yaml", "w") as f:
         f.write(BASE.replace(old, new, 1))
-    r = subprocess.run([mpiexec, "-np", str(ranks), "--oversubscribe", cfddem, "--check", "case.yaml"],
+    r = subprocess.run(launch.mpirun(ranks, mpiexec) + [cfddem, "--check", "case.yaml"],
                        capture_output=True, text=True, timeout=120)
     text = r.stdout + r.stderr
     ok = r.returncode == code and re.search(pattern, text) and "PETSC ERROR" not in text
@@ -104,7 +105,7 @@ for args, code, pattern in [(["case.yaml", "--restrat", "x.h5"], 1, r"unknown op
                             (["case.yaml", "--restart"], 1, r"--restart needs a checkpoint file"),
                             (["case.yaml", "other.yaml"], 1, r"one case file per run"),
                             (["case.yaml", "-ksp_monitr"], 0, r"PETSc option -ksp_monitr was not used")]:
-    r = subprocess.run([mpiexec, "-np", "1", cfddem] + args, capture_output=True, text=True, timeout=120)
+    r = subprocess.run(launch.mpirun(1, mpiexec) + [cfddem] + args, capture_output=True, text=True, timeout=120)
     text = r.stdout + r.stderr
     ok = r.returncode == code and re.search(pattern, text)
     print(f"{'ok  ' if ok else 'FAIL'} cfddem {' '.join(args)}: exit {r.returncode}")

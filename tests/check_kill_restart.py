@@ -10,6 +10,7 @@ snapshot, the CSV series and the XDMF files. Random moments come from a fixed se
   check_kill_restart.py MPIEXEC CFDDEM CASE [KILLS]
 """
 import glob
+import launch  # tests/launch.py: the MPI launcher CMake found
 import os
 import random
 import re
@@ -40,7 +41,7 @@ def write_case(name):
 
 def start(fn, out):
     extra = ["--restart", f"{out}/checkpoint.h5"] if os.path.exists(f"{out}/checkpoint.h5") else []
-    return subprocess.Popen([mpiexec, "-np", "2", "--oversubscribe", cfddem, fn, *extra], stdout=subprocess.PIPE,
+    return subprocess.Popen(launch.mpirun(2, mpiexec) + [cfddem, fn, *extra], stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True), bool(extra)
 
 

@@ -7,6 +7,7 @@ Runs the hot jet of tests/data/restart_jet.yaml with dt_max raised so that the a
 step, with a progress line after every step (so every step's dt is in the log).
 Usage: check_log.py MPIEXEC CFDDEM CASE.yaml"""
 import os, re, subprocess, sys
+import launch  # tests/launch.py: the MPI launcher CMake found
 
 mpiexec, exe, base = sys.argv[1:4]
 text = open(base).read()
@@ -18,7 +19,7 @@ with open("log.yaml", "w") as f:
 
 
 def run(*extra):
-    r = subprocess.run([mpiexec, "-np", "2", "--oversubscribe", exe, *extra, "log.yaml"], capture_output=True, text=True)
+    r = subprocess.run(launch.mpirun(2, mpiexec) + [exe, *extra, "log.yaml"], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
     return r.stdout.splitlines()
 

@@ -3,6 +3,7 @@
 particles) name exists with the shape they declare, that the monitors CSV has its columns, and that the
 particles fell freely by g t^2/2. Usage: check_output.py CFDDEM WORKDIR"""
 import os, subprocess, sys, xml.etree.ElementTree as ET
+import launch  # tests/launch.py: the MPI launcher CMake found
 import h5py, numpy as np
 
 exe, work = sys.argv[1], sys.argv[2]
@@ -25,8 +26,7 @@ particles:
        region: {min: [0.01, 0.002, 0.02], max: [0.09, 0.018, 0.07]}}
   contact: {k_n: 1000}
 """ % work)
-mpirun = os.environ.get("MPIEXEC", "mpirun")
-subprocess.run([mpirun, "-np", "2", "--oversubscribe", exe, case], check=True)
+subprocess.run(launch.mpirun(2) + [exe, case], check=True)
 xdmf = os.path.join(work, "out", "fields.xdmf")
 root = ET.parse(xdmf).getroot()
 # with particles, each time is a spatial collection of the gas grid and the particle cloud

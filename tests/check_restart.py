@@ -20,6 +20,7 @@ stopped and continued with --restart, against the same run uninterrupted.
   check_restart.py MPIEXEC CFDDEM CASE
 """
 import glob
+import launch  # tests/launch.py: the MPI launcher CMake found
 import os
 import re
 import shutil
@@ -43,7 +44,7 @@ def variant(name, end):
 
 
 def run(np_, fn, *extra):
-    r = subprocess.run([mpiexec, "-np", str(np_), "--oversubscribe", cfddem, fn, *extra], capture_output=True, text=True)
+    r = subprocess.run(launch.mpirun(np_, mpiexec) + [cfddem, fn, *extra], capture_output=True, text=True)
     if r.returncode != 0:
         sys.exit(f"cfddem {fn} {' '.join(extra)} at {np_} ranks exited with {r.returncode}:\n{r.stdout}{r.stderr}")
     return r.stdout

@@ -13,6 +13,7 @@ its message.
   fuzz_inputs.py MPIEXEC CFDDEM SOURCE_DIR [--runs N] [--seed S]
 """
 import argparse
+import launch  # tests/launch.py: the MPI launcher CMake found
 import concurrent.futures
 import glob
 import os
@@ -81,7 +82,7 @@ def run(argv, timeout=20):
 
 
 def cfddem(case, ranks, restart=None):
-    pre = [args.mpiexec, "-np", str(ranks), "--oversubscribe"] if ranks > 1 else []
+    pre = launch.mpirun(ranks, args.mpiexec) if ranks > 1 else []
     return run(pre + [args.cfddem, "--check", case] + (["--restart", restart] if restart else []))
 
 
@@ -89,7 +90,7 @@ def cfddem(case, ranks, restart=None):
 shutil.rmtree("bed", ignore_errors=True)
 with open("bed.yaml", "w") as f:
     f.write(BED)
-code, text = run([args.mpiexec, "-np", "2", "--oversubscribe", args.cfddem, "bed.yaml"], timeout=120)
+code, text = run(launch.mpirun(2, args.mpiexec) + [args.cfddem, "bed.yaml"], timeout=120)
 if code != 0:
     sys.exit("could not write the particle file to corrupt:\n" + text)
 GOOD = "bed/checkpoint.h5"
