@@ -13,8 +13,9 @@ import shutil
 import subprocess
 import sys
 
-import h5py
-import numpy as np
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tools"))
+import cfddem_output as co  # noqa: E402  tools/cfddem_output.py: the reader every tool uses
+np = co.np
 
 mpiexec, cfddem, case, out = sys.argv[1:5]
 shutil.rmtree(out, ignore_errors=True)
@@ -27,18 +28,15 @@ m = re.search(r"gas breakdown at step (\d+) \(([^)]*)\), t = (\S+) s, cell \((\d
 if not m:
     sys.exit("no breakdown message naming step, cell, position and quantity:\n" + text)
 print("message:", m.group(0))
-files = sorted(glob.glob(os.path.join(out, "fields_*.h5")))
-if not files:
-    sys.exit("no snapshot was left")
-for fn in files:
-    with h5py.File(fn, "r") as f:
-        for k in ("T", "p", "rho", "eps"):
-            a = f[k][...]
-            if not np.all(np.isfinite(a)):
-                sys.exit(f"{fn}: {k} is not finite")
-        if not (f["T"][...].min() > 0 and f["rho"][...].min() > 0):
-            sys.exit(f"{fn}: T or rho not positive")
-        t = float(f.attrs["time"])
+files = co.snapshots(out)  # stops if none was left
+for s in files:
+    f = s.fields("T", "p", "rho", "eps")
+    for k, a in f.items():
+        if not np.all(np.isfinite(a)):
+            sys.exit(f"{s.path}: {k} is not finite")
+    if not (f["T"].min() > 0 and f["rho"].min() > 0):
+        sys.exit(f"{s.path}: T or rho not positive")
+    t = s.time
 step = int(m.group(1))
 if t >= float(m.group(3)):
     sys.exit(f"the last snapshot (t = {t}) is not before the breakdown (t = {m.group(3)})")

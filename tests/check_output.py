@@ -4,7 +4,9 @@ particles) name exists with the shape they declare, that the monitors CSV has it
 particles fell freely by g t^2/2. Usage: check_output.py CFDDEM WORKDIR"""
 import os, subprocess, sys, xml.etree.ElementTree as ET
 import launch  # tests/launch.py: the MPI launcher CMake found
-import h5py, numpy as np
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tools"))
+import cfddem_output as co  # noqa: E402  tools/cfddem_output.py: the reader every tool uses
+h5py, np = co.h5py, co.np
 
 exe, work = sys.argv[1], sys.argv[2]
 os.makedirs(work, exist_ok=True)
@@ -45,10 +47,18 @@ for g in steps:
             assert h[path].shape == dims, f"{fname}:{path} has shape {h[path].shape}, XDMF says {dims}"
             assert np.all(np.isfinite(h[path][...]))
             n += 1
-with h5py.File(os.path.join(work, "out", "fields_000002.h5"), "r") as h:
-    assert abs(h.attrs["time"] - 0.02) < 1e-12
-    T = h["T"][...]
-    assert T.max() > 300.0 and T.max() <= 350.0 + 1e-9, T.max()
+# the reader: snapshots in time order, each with the grid as attributes (origin, spacing, cells)
+snaps = co.snapshots(os.path.join(work, "out"))
+assert [s.time for s in snaps] == sorted(times) and abs(snaps[-1].time - 0.02) < 1e-12, [s.time for s in snaps]
+for s in snaps:
+    assert s._grid is not None, f"{s.path} has no grid attributes"
+    assert np.array_equal(s.grid.cells, [8, 2, 16]) and np.allclose(s.grid.origin, 0), (s.grid.cells, s.grid.origin)
+    assert np.allclose(s.grid.spacing, [0.1 / 8, 0.02 / 2, 0.2 / 16], rtol=1e-14), s.grid.spacing
+T = snaps[-1].field("T")
+assert T.shape == (16, 2, 8), T.shape
+assert T.max() > 300.0 and T.max() <= 350.0 + 1e-9, T.max()
+p = snaps[-1].particles()
+assert np.array_equal(p["id"], np.arange(len(p["id"]))), "particles() is not sorted by id"
 header = open(os.path.join(work, "out", "monitors.csv")).readline().strip().split(",")
 assert header[:5] == ["time_s", "step", "dt_s", "mass_kg", "energy_J"], header
 proot = ET.parse(os.path.join(work, "out", "particles.xdmf")).getroot()

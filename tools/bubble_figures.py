@@ -19,71 +19,39 @@ the directory's name (e.g. 3mm_700K). Writes into --out (default: the first RUN)
 Snapshots are taken at the output time nearest to each requested one (their actual time is in the titles).
 """
 import argparse
-import csv
-import glob
 import os
 import re
 import sys
 
-import h5py
-import numpy as np
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cfddem_output as co  # noqa: E402
 
-import matplotlib
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-
-def label(run):
-    return os.path.basename(os.path.normpath(run))
-
-
-def grid_of(run):
-    """(origin, spacing) in x, y, z from fields.xdmf."""
-    text = open(os.path.join(run, "fields.xdmf")).read()
-    items = re.findall(r'<DataItem Dimensions="3"[^>]*>([^<]+)</DataItem>', text)
-    if len(items) < 2:
-        sys.exit(f"bubble_figures.py: no grid geometry in {run}/fields.xdmf")
-    o = [float(v) for v in items[0].split()][::-1]
-    h = [float(v) for v in items[1].split()][::-1]
-    return np.array(o), np.array(h)
-
-
-def snapshots(run):
-    out = []
-    for fn in sorted(glob.glob(os.path.join(run, "fields_*.h5"))):
-        with h5py.File(fn, "r") as f:
-            out.append((float(f.attrs["time"]), fn))
-    if not out:
-        sys.exit(f"bubble_figures.py: no fields_*.h5 in {run}")
-    return out
+np = co.np
+plt = co.pyplot()
+label = co.label
 
 
 def nearest(run, t):
-    return min(snapshots(run), key=lambda s: abs(s[0] - t))
+    s = co.nearest(run, t)
+    return s.time, s
 
 
-def load(fn):
-    with h5py.File(fn, "r") as f:
-        d = {k: f[k][...] for k in ("T", "eps", "velocity")}
-        d["time"] = float(f.attrs["time"])
-        if "particles/position" in f:
-            d["xp"] = f["particles/position"][...]
-            d["Tp"] = f["particles/temperature"][...] if "particles/temperature" in f else None
-            d["dp"] = f["particles/diameter"][...]
+def load(s):
+    """The fields and particles Figs. 2-4 draw, from a snapshot."""
+    d = s.fields("T", "eps", "velocity")
+    d["time"], d["grid"] = s.time, s.grid
+    p = s.particles()
+    if p is not None:
+        d["xp"], d["dp"], d["Tp"] = p["position"], p["diameter"], p.get("temperature")
     return d
 
 
 def read_csv(run):
-    path = os.path.join(run, "bubbles.csv")
-    if not os.path.exists(path):
-        sys.exit(f"bubble_figures.py: no bubbles.csv in {run} (does the case set output.bubbles.interval?)")
-    with open(path) as f:
-        rows = list(csv.DictReader(f))
-    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+    return co.read_csv(os.path.join(run, "bubbles.csv"), " (does the case set output.bubbles.interval?)")
 
 
 def field_plot(ax, run, d, vmin, vmax, particles=True, cmap="inferno"):
-    o, h = grid_of(run)
+    o, h = d["grid"].origin, d["grid"].spacing
     T = d["T"][:, 0, :] if d["T"].shape[1] == 1 else d["T"].mean(axis=1)
     nz, nx = T.shape
     ext = [o[0], o[0] + nx * h[0], o[2], o[2] + nz * h[2]]
@@ -129,7 +97,7 @@ def fig3(run, t, out):
     fig, ax = plt.subplots(figsize=(5, 6))
     lo, hi = 300.0, max(float(d["T"].max()), 301.0)
     im, ext = field_plot(ax, run, d, lo, hi, particles=False)
-    o, h = grid_of(run)
+    o, h = d["grid"].origin, d["grid"].spacing
     v = d["velocity"][:, 0, :, :] if d["velocity"].shape[1] == 1 else d["velocity"].mean(axis=1)
     nz, nx = v.shape[:2]
     X, Z = np.meshgrid(o[0] + (np.arange(nx) + 0.5) * h[0], o[2] + (np.arange(nz) + 0.5) * h[2])
@@ -259,7 +227,7 @@ def main():
     os.makedirs(out, exist_ok=True)
     snap = a.snapshots or a.runs[0]
     times = [float(v) for v in a.times.split(",")]
-    last = snapshots(snap)[-1][0]
+    last = co.snapshots(snap)[-1].time
     times = [t for t in times if t <= last + 1e-9] or [last]
     fig2(snap, times, os.path.join(out, "fig2_snapshots.png"))
     fig3(snap, a.at, os.path.join(out, "fig3_velocity.png"))

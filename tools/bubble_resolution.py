@@ -10,12 +10,13 @@ Writes OUT/resolution.md (table), OUT/resolution.csv and OUT/resolution.png (dia
 and diameter against time for each resolution).
 """
 import argparse
-import csv
 import os
 import re
 import sys
 
-import yaml
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cfddem_output as co  # noqa: E402
+yaml = co.require("yaml")
 
 from runcase import run_case
 
@@ -24,8 +25,7 @@ ROOT = os.path.dirname(HERE)
 
 
 def at(rows, key, t):
-    best = min(rows, key=lambda r: abs(float(r["time_s"]) - t))
-    return float(best[key])
+    return float(rows[key][co.np.argmin(abs(rows["time_s"] - t))])
 
 
 def run(nx, args):
@@ -44,10 +44,10 @@ def run(nx, args):
     case["particles"]["file"] = os.path.join(ROOT, case["particles"]["file"])
     stdout, wall = run_case(case, os.path.join(d, "case.yaml"), args.np, args.cfddem, "bubble_resolution.py")
     steps = int(re.search(r"done: t = \S+ s in (\d+) steps", stdout).group(1))
-    rows = list(csv.DictReader(open(os.path.join(case["output"]["directory"], "bubbles.csv"))))
+    rows = co.read_csv(os.path.join(case["output"]["directory"], "bubbles.csv"))
     return dict(nx=nx, nz=nz, h=h, dt=case["time"]["dt_max"], steps=steps, wall=wall,
                 d=at(rows, "d_eff_m", args.end), T=at(rows, "T_bubble_K", args.end),
-                series=[(float(q["time_s"]), float(q["d_eff_m"])) for q in rows])
+                series=list(zip(rows["time_s"], rows["d_eff_m"])))
 
 
 def main():
@@ -81,9 +81,7 @@ def main():
         f.write("nx,nz,cell_m,dt_max_s,steps,wall_s,d_eff_m,T_bubble_K\n")
         for r in res:
             f.write(f"{r['nx']},{r['nz']},{r['h']},{r['dt']},{r['steps']},{r['wall']:.2f},{r['d']},{r['T']}\n")
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = co.pyplot()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     a1.plot([r["wall"] for r in res], [100 * r["d"] for r in res], "o-")
     for r in res:

@@ -9,9 +9,11 @@ and out-dir/3mm_300K_<variant>/bubbles.csv for the variants of tools/bubble_case
 with cases/bubble/3mm_300K_<variant>.yaml. Prints a Markdown table; a variant not run is listed as such.
 """
 import argparse
-import csv
 import os
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cfddem_output as co  # noqa: E402
 
 TIMES = (0.18, 0.25)
 VARIANTS = [  # (directory suffix, what changes)
@@ -26,8 +28,8 @@ VARIANTS = [  # (directory suffix, what changes)
 
 def d_eff_at(path, times):
     """d_eff [cm] at the samples nearest to times (the bubble diagnostics write every 5 ms)."""
-    with open(path) as f:
-        rows = [(float(r["time_s"]), float(r["d_eff_m"])) for r in csv.DictReader(f)]
+    c = co.read_csv(path)
+    rows = list(zip(c["time_s"], c["d_eff_m"]))
     out = []
     for t in times:
         ts, d = min(rows, key=lambda r: abs(r[0] - t))

@@ -16,20 +16,14 @@ fit over real powders at eps_mf near 0.42, not the model's own prediction.
 Usage: tools/min_fluidization.py OUTDIR CASE.yaml [--plot fig.png] [--plateau-tol 0.01] [--umf-tol 0.03]
 """
 import argparse
-import csv
 import math
 import os
 import sys
 
-import h5py
-import numpy as np
-import yaml
-
-
-def read_csv(path):
-    with open(path) as f:
-        rows = list(csv.DictReader(f))
-    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cfddem_output as co  # noqa: E402
+np, h5py, read_csv = co.np, co.h5py, co.read_csv
+yaml = co.require("yaml")
 
 
 def wen_yu_umf(d, rho_p, rho_g, mu, g):
@@ -132,9 +126,7 @@ def main():
     print(f"fixed-bed fit dp = {a:.1f} U + {b:.1f} U^2 over {fixed.sum()} points")
 
     if args.plot:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        plt = co.pyplot()
         fig, ax = plt.subplots(figsize=(6, 4))
         ax.plot(U, dp / weight, ".", ms=2, label="cfddem")
         uu = np.linspace(0, u_mf, 50)

@@ -16,13 +16,13 @@ inside it) at each time and overall; exit status 1 if --max is given and the flu
 paper's Fig. 1) adds the 1-D discretised model with axial conduction and dispersion (dispersion_model).
 """
 import argparse
-import glob
 import math
 import os
 import sys
 
-import h5py
-import numpy as np
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cfddem_output as co  # noqa: E402
+np = co.np
 
 
 SUB = 16  # sub-points per cell of the analytical cell average
@@ -147,22 +147,18 @@ def main():
     ap.add_argument("--from", dest="t_from", type=float, default=0.0, help="first time checked against --max [s]")
     a = ap.parse_args()
     self_test()
-    files = sorted(glob.glob(os.path.join(a.out, "fields_*.h5")))
-    if not files:
-        sys.exit(f"no fields_*.h5 in {a.out}")
+    files = co.snapshots(a.out)
     rows, curves = [], []
     worst = worst_p = 0.0
     sq = sq_p = 0.0
     cnt_sq = cnt_sq_p = 0
-    for fn in files:
-        with h5py.File(fn, "r") as f:
-            t = float(f.attrs["time"])
-            if t <= 0:
-                continue
-            T = f["T"][...]          # (nz, ny, nx)
-            eps = f["eps"][...]
-            xp = f["particles/position"][...]
-            Tp = f["particles/temperature"][...]
+    for s in files:
+        t = s.time
+        if t <= 0:
+            continue
+        T, eps = s.field("T"), s.field("eps")  # (nz, ny, nx)
+        p = s.particles()
+        xp, Tp = p["position"], p["temperature"]
         nz = T.shape[0]
         dz = a.height / nz
         zc = (np.arange(nz) + 0.5) * dz
@@ -221,9 +217,7 @@ def main():
                                        a.u0, a.d, a.bed)
         dev = max(float(np.max(np.abs(model[round(t, 6)][0] - an))) for t, z, tg, tp, an, anp in curves)
         print(f"1-D model with conduction and dispersion (k_ax = {k_ax:.1f} W/mK): max |T* - analytical| {dev:.4f}")
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        plt = co.pyplot()
         fig, ax = plt.subplots(figsize=(7, 4.5))
         for t, z, tg, tp, an, anp in curves:
             l, = ax.plot(z, tg, "-", lw=1.5, label=f"fluid, t = {t:g} s")

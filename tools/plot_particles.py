@@ -2,24 +2,24 @@
 """Draws the particles of each snapshot of a run as circles of their true size in the x-z plane (the front
 view of a pseudo-2-D bed), coloured by speed. Usage: plot_particles.py OUTDIR [MAX_SNAPSHOTS]
 (uses Debian's /usr/bin/python3). Writes OUTDIR/particles_NNNNNN.png."""
-import glob, os, sys
-import h5py, numpy as np
-import matplotlib
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-from matplotlib.collections import EllipseCollection
+import os, sys
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cfddem_output as co  # noqa: E402
+np = co.np
+plt = co.pyplot()
+from matplotlib.collections import EllipseCollection  # noqa: E402
 
 out = sys.argv[1]
 limit = int(sys.argv[2]) if len(sys.argv) > 2 else 1000
-files = sorted(glob.glob(os.path.join(out, "fields_*.h5")))
+files = co.snapshots(out)
 files = files[:: max(1, len(files) // limit)] if len(files) > limit else files
 drawn = 0
-for path in files:
-    with h5py.File(path, "r") as h:
-        if "particles" not in h:
-            continue
-        t = float(h.attrs["time"])
-        x, v, d = h["particles/position"][...], h["particles/velocity"][...], h["particles/diameter"][...]
+for s in files:
+    p = s.particles()
+    if p is None:
+        continue
+    t, path = s.time, s.path
+    x, v, d = p["position"], p["velocity"], p["diameter"]
     order = np.argsort(-x[:, 1])  # back to front in y
     x, v, d = x[order], v[order], d[order]
     speed = np.linalg.norm(v, axis=1)

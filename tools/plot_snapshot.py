@@ -1,26 +1,20 @@
 #!/usr/bin/env python3
 """Draws the gas temperature with velocity vectors for each snapshot of a run (a vertical x-z slice at the
 middle of the depth), and the monitors. Usage: plot_snapshot.py OUTDIR  (uses Debian's /usr/bin/python3)"""
-import csv, glob, os, sys
-import h5py, numpy as np
-import matplotlib
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-import xml.etree.ElementTree as ET
+import os, sys
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cfddem_output as co  # noqa: E402
+np = co.np
+plt = co.pyplot()
 
 out = sys.argv[1]
-root = ET.parse(os.path.join(out, "fields.xdmf")).getroot()
-geo = root.find(".//Geometry")
-items = geo.findall("DataItem")
-oz, oy, ox = (float(v) for v in items[0].text.split())
-dz, dy, dx = (float(v) for v in items[1].text.split())
-files = sorted(glob.glob(os.path.join(out, "fields_*.h5")))
-for path in files:
-    with h5py.File(path, "r") as h:
-        t = float(h.attrs["time"])
-        field = "T" if "T" in h else "p"
-        f = h[field][...]
-        v = h["velocity"][...]
+files = co.snapshots(out)
+for s in files:
+    t = s.time
+    field = "T" if "T" in s.names else "p"
+    f, v = s.field(field), s.field("velocity")
+    (ox, _, oz), (dx, _, dz) = s.grid.origin, s.grid.spacing
+    path = s.path
     nz, ny, nx = f.shape
     j = ny // 2
     x = ox + (np.arange(nx) + 0.5) * dx
@@ -36,13 +30,13 @@ for path in files:
     fig.tight_layout()
     fig.savefig(os.path.join(out, "snapshot_" + os.path.basename(path)[7:13] + ".png"), dpi=110)
     plt.close(fig)
-rows = list(csv.DictReader(open(os.path.join(out, "monitors.csv"))))
+rows = co.read_csv(os.path.join(out, "monitors.csv"))
 if rows:
-    cols = [c for c in rows[0] if c not in ("time_s", "step", "dt_s")]
-    t = np.array([float(r["time_s"]) for r in rows])
+    cols = [c for c in rows if c not in ("time_s", "step", "dt_s")]
+    t = rows["time_s"]
     fig, axs = plt.subplots(len(cols), 1, figsize=(6, 2.2 * len(cols)), sharex=True)
     for a, c in zip(np.atleast_1d(axs), cols):
-        a.plot(t, [float(r[c]) for r in rows])
+        a.plot(t, rows[c])
         a.set_ylabel(c)
     np.atleast_1d(axs)[-1].set_xlabel("t [s]")
     fig.tight_layout()

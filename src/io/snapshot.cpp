@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "cfddem/core/log.hpp"
+#include "cfddem/io/hdf5.hpp"
 #include "cfddem/io/particle_file.hpp"
 
 namespace cfddem::io {
@@ -44,6 +45,34 @@ SnapshotWriter::~SnapshotWriter() { VecDestroy(&vel_); }
 
 namespace {
 std::string snapshot_name(size_t index) { return format("fields_%06d.h5", static_cast<int>(index)); }
+
+// A 1-D attribute of n values at the file's root.
+bool put_root_attr(hid_t f, const char* name, hid_t type, const void* v, hsize_t n) {
+  const hid_t sp = H5Screate_simple(1, &n, nullptr);
+  const hid_t a = H5Acreate2(f, name, type, sp, H5P_DEFAULT, H5P_DEFAULT);
+  const bool ok = a >= 0 && H5Awrite(a, type, v) >= 0;
+  if (a >= 0) H5Aclose(a);
+  H5Sclose(sp);
+  return ok;
+}
+
+// The grid at the snapshot's root, x y z (docs/output.md): origin and spacing [m], cells. Rank 0, after the
+// parallel writer has closed the file. Collective: every rank learns whether it worked.
+void write_grid_attributes(const grid::Grid& g, const std::string& tmp) {
+  int rank = 0, ok = 1;
+  MPI_Comm_rank(g.comm(), &rank);
+  if (rank == 0) {
+    QuietHdf5 quiet;
+    const hid_t f = H5Fopen(tmp.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    const double o[3] = {g.origin()[0], g.origin()[1], g.origin()[2]}, h[3] = {g.h()[0], g.h()[1], g.h()[2]};
+    const long long n[3] = {g.cells()[0], g.cells()[1], g.cells()[2]};
+    ok = f >= 0 && put_root_attr(f, "origin", H5T_NATIVE_DOUBLE, o, 3) && put_root_attr(f, "spacing", H5T_NATIVE_DOUBLE, h, 3) &&
+         put_root_attr(f, "cells", H5T_NATIVE_LLONG, n, 3);
+    if (f >= 0) ok = H5Fclose(f) >= 0 && ok;
+  }
+  CFD_MPI(MPI_Bcast(&ok, 1, MPI_INT, 0, g.comm()));
+  if (!ok) throw Error("cannot write the grid attributes of " + tmp);
+}
 }  // namespace
 
 void SnapshotWriter::save(RunState& state) const {
@@ -87,6 +116,7 @@ void SnapshotWriter::write(Real t, Int step) {
   CFD_PETSC(PetscViewerHDF5WriteAttribute(v, "/", "time", PETSC_DOUBLE, &time));
   CFD_PETSC(PetscViewerHDF5WriteAttribute(v, "/", "step", PETSC_INT, &st));
   CFD_PETSC(PetscViewerDestroy(&v));
+  write_grid_attributes(g, tmp);
   commit_file(g.comm(), tmp, path);
   files_.push_back(name);
   times_.push_back(t);
