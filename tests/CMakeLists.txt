@@ -122,6 +122,18 @@ cfd_test(cli_log_and_quiet COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_
 cfd_test(install_runs_from_path
          COMMAND sh -c "rm -rf prefix && ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix prefix > install.log && test -x prefix/bin/cfddem && test -f prefix/share/cfddem/tools/bubble_figures.py && test -f prefix/share/cfddem/cases/bubble/3mm_700K.yaml && test -f prefix/share/doc/cfddem/case-format.md && PATH=$PWD/prefix/bin:$PATH ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${_preflags_text} cfddem --check ${_data}/tiny.yaml | grep -q 'check passed'")
 
+# ParaView reads the output and renders it off-screen, when pvbatch is installed (tools/setup --with-extras).
+find_program(CFDDEM_PVBATCH pvbatch)
+find_program(CFDDEM_XVFB_RUN xvfb-run)
+if(CFDDEM_PVBATCH)
+  cfd_test(paraview_reads_and_renders
+           COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_paraview.py ${MPIEXEC_EXECUTABLE} ${_cfddem}
+                   ${_data}/restart_jet.yaml ${CFDDEM_PVBATCH} ${CFDDEM_XVFB_RUN}
+           PROPERTIES PROCESSORS 2 TIMEOUT 600)
+else()
+  message(STATUS "cfddem tests: no pvbatch, the ParaView test is skipped (tools/setup --with-extras installs it)")
+endif()
+
 # PETSc options reach PETSc from the case's petsc: section and from the command line.
 cfd_test(cli_petsc_section COMMAND ${_expect} 0 "Linear solve converged due to"
                                    ${_mpirun} 2 ${_preflags} ${_cfddem} ${_data}/tiny.yaml)
