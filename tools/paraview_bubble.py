@@ -8,16 +8,18 @@ one PNG per snapshot.
 RUN is a run's output directory (fields.xdmf, particles.xdmf). Writes DIR/paraview_NNNNNN.png (default DIR:
 RUN). The colour scale runs from 300 K to --tmax (default: the hottest gas of the last snapshot read, at
 least 301 K). `--last` renders the last snapshot only. Interactive use: in ParaView, File > Load State and
-choose this file (a Python state) with the environment variable CFDDEM_RUN naming the run; it builds the
-same pipeline and leaves it to the GUI. pvbatch renders off-screen (Debian's paraview package; with no
+choose tools/paraview_bubble.pvsm (made by --state from the default run), ticking "Search files under
+specified directory" and picking your run's directory; or load this file itself as a Python state with the
+environment variable CFDDEM_RUN naming the run. pvbatch renders off-screen (Debian's paraview package; with no
 display, under xvfb-run if the build needs X).
 """
 import argparse
 import os
 import sys
 
-from paraview.simple import (ColorBy, GetActiveViewOrCreate, GetColorTransferFunction, Glyph,
-                             Render, SaveScreenshot, Show, Slice, XDMFReader)
+from paraview.simple import (ColorBy, GetActiveViewOrCreate, GetColorTransferFunction, GetScalarBar, Glyph,
+                             LoadState, Render,
+                             ResetSession, SaveScreenshot, SaveState, Show, Slice, XDMFReader)
 
 
 def build(run, tmax=None, size=(600, 1200)):
@@ -56,6 +58,9 @@ def build(run, tmax=None, size=(600, 1200)):
     except AttributeError:
         pass
     gd.SetScalarBarVisibility(view, True)
+    bar = GetScalarBar(lut, view)  # dark text on the white background
+    bar.Title, bar.ComponentTitle = "T [K]", ""
+    bar.TitleColor = bar.LabelColor = [0, 0, 0]
     particles = XDMFReader(FileNames=[os.path.join(run, "particles.xdmf")])
     spheres = Glyph(Input=particles, GlyphType="Sphere")
     spheres.ScaleArray = ["POINTS", "diameter"]
@@ -90,11 +95,16 @@ def main():
     ap.add_argument("--size", default="600x1200")
     ap.add_argument("--last", action="store_true")
     ap.add_argument("--check", type=int, metavar="N", help="check arrays, times and N particles; render one image")
+    ap.add_argument("--state", help="also save the pipeline as a ParaView state file (.pvsm)")
     a = ap.parse_args()
     size = tuple(int(v) for v in a.size.split("x"))
     out = a.out or a.run
     view, fields, particles, spheres = build(a.run, a.tmax, size)
     times = list(fields.TimestepValues) or [0.0]
+    if a.state:
+        SaveState(a.state)
+        print("paraview_bubble.py: state saved in %s (File > Load State, 'Search files under specified directory': "
+              "the run's directory)" % a.state)
     if a.check is not None:
         check(a, fields, particles, view, times, out)
         return
@@ -141,8 +151,22 @@ def check(a, fields, particles, view, times, out):
     lo, hi = img.GetPointData().GetScalars().GetRange(0)
     dims = img.GetDimensions()
     assert dims[0] == 300 and dims[1] == 500 and hi - lo > 50, "the image is %s with red in [%g, %g]" % (dims, lo, hi)
-    print("paraview_bubble.py --check: %s arrays, %d time steps (%g to %g s), %d particles, image %s rendered"
-          % (sorted(have), len(times), times[0], times[-1], n, png))
+    # the shipped state file, loaded with this run's files in place of the ones it was saved with
+    shipped = os.path.join(os.path.dirname(os.path.abspath(__file__)), "paraview_bubble.pvsm")
+    ResetSession()
+    LoadState(shipped, data_directory=os.path.abspath(a.run))
+    view = GetActiveViewOrCreate("RenderView")
+    view.ViewTime = times[-1]
+    Render(view)
+    png2 = os.path.join(out, "paraview_state_check.png")
+    SaveScreenshot(png2, view, ImageResolution=[300, 500])
+    r.SetFileName(png2)
+    r.Modified()
+    r.Update()
+    lo2, hi2 = r.GetOutput().GetPointData().GetScalars().GetRange(0)
+    assert hi2 - lo2 > 50, "the image from %s is blank (red in [%g, %g])" % (shipped, lo2, hi2)
+    print("paraview_bubble.py --check: %s arrays, %d time steps (%g to %g s), %d particles, images %s and %s (from "
+          "the shipped state) rendered" % (sorted(have), len(times), times[0], times[-1], n, png, png2))
 
 
 if os.environ.get("CFDDEM_RUN") and not sys.argv[1:]:
