@@ -20,7 +20,9 @@ import subprocess
 import sys
 import time
 
-import h5py
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tools"))
+import cfddem_output as co  # noqa: E402  tools/cfddem_output.py: the reader every tool uses
+h5py = co.h5py
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from check_restart import compare, series_ok  # noqa: E402
@@ -150,7 +152,7 @@ series_ok("killed")
 for fn in ("monitors.csv", "profile_T_z.csv", "bubbles.csv", "fields.xdmf", "particles.xdmf"):
     if open(f"uninterrupted/{fn}", "rb").read() != open(f"killed/{fn}", "rb").read():
         sys.exit(f"killed/{fn} differs from the uninterrupted run's")
-snaps = sorted(os.path.basename(f) for f in glob.glob("uninterrupted/fields_*.h5"))
+snaps = [os.path.basename(s.path) for s in co.snapshots("uninterrupted")]
 for s in snaps:
     compare(f"uninterrupted/{s}", f"killed/{s}", 0)
 compare("uninterrupted/checkpoint.h5", "killed/checkpoint.h5", 0, skip=("run/case.resolved", "run/case.file"))

@@ -27,8 +27,9 @@ import shutil
 import subprocess
 import sys
 
-import h5py
-import numpy as np
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tools"))
+import cfddem_output as co  # noqa: E402  tools/cfddem_output.py: the reader every tool uses
+h5py, np = co.h5py, co.np
 
 ROUNDOFF = 5e-13
 
@@ -128,8 +129,8 @@ def main():
     for fn in ("monitors.csv", "profile_T_z.csv", "bubbles.csv", "fields.xdmf", "particles.xdmf"):
         if open(os.path.join(full_dir, fn), "rb").read() != open(os.path.join(stop_dir, fn), "rb").read():
             sys.exit(f"{stop_dir}/{fn} differs from the uninterrupted run's")
-    snaps = sorted(os.path.basename(f) for f in glob.glob(os.path.join(full_dir, "fields_*.h5")))
-    if snaps != sorted(os.path.basename(f) for f in glob.glob(os.path.join(stop_dir, "fields_*.h5"))):
+    snaps = [os.path.basename(s.path) for s in co.snapshots(full_dir)]
+    if snaps != [os.path.basename(s.path) for s in co.snapshots(stop_dir)]:
         sys.exit("the snapshots written differ")
     for s in snaps:
         compare(os.path.join(full_dir, s), os.path.join(stop_dir, s), 0)
