@@ -41,7 +41,12 @@ def run(nx, args):
     os.makedirs(d, exist_ok=True)
     case["output"]["directory"] = os.path.join(d, "out")
     case["output"]["interval"] = args.end
-    case["particles"]["file"] = os.path.join(ROOT, case["particles"]["file"])
+    # the injection starts from the bed's checkpoint (gas and particles), the grid refined: the bed's gas
+    # is not read on another grid, so the particles come from the checkpoint as a particle file instead
+    # (as the study of session 6 did: the gas starts at 300 K, moving up at the background velocity)
+    ckpt = os.path.join(ROOT, case.pop("initial", {}).get("checkpoint", "out/bubble/bed_3mm/checkpoint.h5"))
+    case["particles"]["file"] = ckpt
+    case["initial"] = {"temperature": 300, "velocity": [0, 0, case["boundaries"]["z_min"]["velocity"]]}
     stdout, wall = run_case(case, os.path.join(d, "case.yaml"), args.np, args.cfddem, "bubble_resolution.py")
     steps = int(re.search(r"done: t = \S+ s in (\d+) steps", stdout).group(1))
     rows = co.read_csv(os.path.join(case["output"]["directory"], "bubbles.csv"))
