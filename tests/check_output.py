@@ -51,7 +51,7 @@ for g in steps:
 snaps = co.snapshots(os.path.join(work, "out"))
 assert [s.time for s in snaps] == sorted(times) and abs(snaps[-1].time - 0.02) < 1e-12, [s.time for s in snaps]
 for s in snaps:
-    assert s._grid is not None, f"{s.path} has no grid attributes"
+    assert s.grid_in_file, f"{s.path} has no grid attributes"
     assert np.array_equal(s.grid.cells, [8, 2, 16]) and np.allclose(s.grid.origin, 0), (s.grid.cells, s.grid.origin)
     assert np.allclose(s.grid.spacing, [0.1 / 8, 0.02 / 2, 0.2 / 16], rtol=1e-14), s.grid.spacing
 T = snaps[-1].field("T")

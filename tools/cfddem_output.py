@@ -85,7 +85,8 @@ class Snapshot:
             self.time = float(f.attrs["time"])
             self.step = int(f.attrs["step"])
             a = f.attrs
-            self._grid = Grid(a["origin"], a["spacing"], a["cells"]) if "origin" in a else None
+            self.grid_in_file = "origin" in a  # False for snapshots older than the grid attributes
+            self._grid = Grid(a["origin"], a["spacing"], a["cells"]) if self.grid_in_file else None
             self.names = [k for k in f.keys() if isinstance(f[k], h5py.Dataset)]
             self.has_particles = "particles" in f
 
@@ -97,14 +98,16 @@ class Snapshot:
 
     def field(self, name):
         """A gas field as written: scalars (nz, ny, nx), velocity (nz, ny, nx, 3)."""
-        with h5py.File(self.path, "r") as f:
-            if name not in f:
-                sys.exit(f"{os.path.basename(sys.argv[0])}: {self.path} has no field '{name}' (it has: "
-                         f"{', '.join(self.names)})")
-            return f[name][...]
+        return self.fields(name)[name]
 
     def fields(self, *names):
-        return {n: self.field(n) for n in names}
+        """Several fields, the file opened once."""
+        missing = [n for n in names if n not in self.names]
+        if missing:
+            sys.exit(f"{os.path.basename(sys.argv[0])}: {self.path} has no field '{missing[0]}' (it has: "
+                     f"{', '.join(self.names)})")
+        with h5py.File(self.path, "r") as f:
+            return {n: f[n][...] for n in names}
 
     def particles(self):
         """The particles' datasets (position, velocity, omega, diameter, id, temperature when thermal),
