@@ -13,9 +13,18 @@ Decomposition::Decomposition(MPI_Comm comm, std::array<std::vector<Real>, 3> cut
   for (int d = 0; d < 3; ++d) procs_[d] = static_cast<int>(cuts_[d].size()) - 1;
   if (procs_[0] * procs_[1] * procs_[2] != size_) throw Error("Decomposition: box count differs from rank count");
   my_ = {rank_ % procs_[0], (rank_ / procs_[0]) % procs_[1], rank_ / (procs_[0] * procs_[1])};
+  for (int d = 0; d < 3; ++d) {
+    my_lo_[d] = cuts_[d][my_[d]];
+    // the last box along d owns its upper face too: the fast path of owner_of leaves that to the search
+    my_hi_[d] = cuts_[d][my_[d] + 1];
+  }
 }
 
 int Decomposition::owner_of(const Vec3& x) const {
+  // Most particles are in this rank's box: no search then (the search below gives the same answer).
+  if (x[0] >= my_lo_[0] && x[0] < my_hi_[0] && x[1] >= my_lo_[1] && x[1] < my_hi_[1] && x[2] >= my_lo_[2] &&
+      x[2] < my_hi_[2])
+    return rank_;
   int r[3];
   for (int d = 0; d < 3; ++d) {
     const auto& c = cuts_[d];
@@ -27,6 +36,10 @@ int Decomposition::owner_of(const Vec3& x) const {
 }
 
 void Decomposition::ranks_near(const Vec3& x, Real r, std::vector<int>& out) const {
+  // Further than r inside this rank's box from all its faces: no other box is near (most particles).
+  if (x[0] - r > my_lo_[0] && x[0] + r < my_hi_[0] && x[1] - r > my_lo_[1] && x[1] + r < my_hi_[1] &&
+      x[2] - r > my_lo_[2] && x[2] + r < my_hi_[2])
+    return;
   int lo[3], hi[3];
   for (int d = 0; d < 3; ++d) {
     const auto& c = cuts_[d];

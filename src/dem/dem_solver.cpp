@@ -274,17 +274,17 @@ void DemSolver::build_lists() {
   const double limit = std::max(4096.0, 2.0 * all);
   bool half = cells <= limit;
   cell_of_.resize(all);
-  if (half)
+  if (half) {
+    // Each particle's bin as order_keys computed it (the same expression), relative to this box's corner.
     for (size_t i = 0; i < all && half; ++i) {
-      std::uint64_t key = key_[i];
       Int c[3];
       for (int d = 0; d < 3; ++d) {
-        c[d] = static_cast<Int>(key % bin_count_[d]) - bin0[d];
-        key /= bin_count_[d];
+        c[d] = static_cast<Int>(std::clamp<Real>(std::floor((p_.x[i][d] - dlo[d]) * bin_inv_[d]), 0, bin_count_[d] - 1)) - bin0[d];
         half = half && c[d] >= 0 && c[d] < nb[d];  // else (never seen) the full stencil below
       }
       cell_of_[i] = static_cast<std::uint32_t>((c[2] * nb[1] + c[1]) * nb[0] + c[0]);
     }
+  }
   if (!half) {
     // A few particles in a big box (a settling test) would get far more cells than particles: cells of the
     // box plus halo, widened evenly to the limit, searched in full.
@@ -314,9 +314,8 @@ void DemSolver::build_lists() {
   std::partial_sum(cell_head_.begin(), cell_head_.end(), cell_head_.begin());
   cell_fill_.assign(cell_head_.begin(), cell_head_.end() - 1);
   near_.resize(all);
-  for (size_t i = 0; i < all; ++i)
-    near_[cell_fill_[cell_of_[i]]++] =
-        Near{p_.x[i][0], p_.x[i][1], p_.x[i][2], 0.5 * p_.d[i], rank_[i], static_cast<std::uint32_t>(i)};
+  for (const std::uint32_t i : seq_)  // in (bin, id) order, so each cell's slice is in that order too
+    near_[cell_fill_[cell_of_[i]]++] = Near{p_.x[i][0], p_.x[i][1], p_.x[i][2], 0.5 * p_.d[i], rank_[i], i};
   // The spring of a contact, from the history its owned particle i carries (a short list).
   auto find = [&](size_t i, Id partner, Vec3& s) {
     if (i < n && i + 1 < memos_.start.size())
@@ -344,34 +343,44 @@ void DemSolver::build_lists() {
   // in that order in memory, so the contact loop walks it forwards.
   pairs_.clear();
   const Int plane = nb[0] * nb[1];
+  Real last_ma = -1, last_mb = -1, last_sq = 0;  // one square root per rebuild in a bed of one size
   for (const std::uint32_t i : seq_) {
     const bool owned_i = i < n;
     const Int ci = static_cast<Int>(cell_of_[i]);
     const Int c[3] = {ci % nb[0], (ci / nb[0]) % nb[1], ci / plane};
     const Real xi = p_.x[i][0], yi = p_.x[i][1], zi = p_.x[i][2], ri = 0.5 * p_.d[i];
     const std::uint32_t rk = rank_[i];
-    const size_t first = pairs_.size();
+    // A ghost's partners must be owned; the test below reads o.index < limit.
+    const std::uint32_t limit = owned_i ? std::numeric_limits<std::uint32_t>::max() : static_cast<std::uint32_t>(n);
+    size_t m = 0;  // candidates found: their places in near_, kept without a branch (found_[m] written always)
     for (Int k = std::max<Int>(0, c[2] - (half ? 0 : 1)); k <= std::min<Int>(nb[2] - 1, c[2] + 1); ++k)
       for (Int j = std::max<Int>(0, c[1] - (half && k == c[2] ? 0 : 1)); j <= std::min<Int>(nb[1] - 1, c[1] + 1); ++j) {
         const Int row = (k * nb[1] + j) * nb[0];
         const std::uint32_t q0 = cell_head_[row + std::max<Int>(0, c[0] - (half && k == c[2] && j == c[1] ? 0 : 1))];
         const std::uint32_t q1 = cell_head_[row + std::min<Int>(nb[0] - 1, c[0] + 1) + 1];
+        if (found_.size() < m + (q1 - q0)) found_.resize(2 * (m + (q1 - q0)));
+        std::uint32_t* out = found_.data();
         for (std::uint32_t q = q0; q < q1; ++q) {  // the three cells along x are contiguous
           const Near& o = near_[q];
-          if (o.rank <= rk || (!owned_i && o.index >= n)) continue;
           const Real cut = ri + o.r + skin_;
           const Real dx = o.x - xi, dy = o.y - yi, dz = o.z - zi;
-          if (dx * dx + dy * dy + dz * dz < cut * cut) pairs_.push_back(Pair{i, o.index, 0, {0, 0, 0}});
+          out[m] = q;
+          m += (dx * dx + dy * dy + dz * dz < cut * cut) & (o.rank > rk) & (o.index < limit);
         }
       }
-    // this particle's partners (a handful) in order: insertion sort
-    for (size_t a = first + 1; a < pairs_.size(); ++a)
-      for (size_t b = a; b > first && rank_[pairs_[b].b] < rank_[pairs_[b - 1].b]; --b) std::swap(pairs_[b], pairs_[b - 1]);
-    for (size_t a = first; a < pairs_.size(); ++a) {
-      Pair& q = pairs_[a];
-      const Real ma = p_.m[q.a], mb = p_.m[q.b];
-      q.sq = std::sqrt(ma * mb / (ma + mb));
-      q.s = pair_spring(q.a, q.b);
+    // With the half stencil the partners come in (bin, id) order (cells in order, each cell's slice in
+    // order); the full one needs this insertion sort of a handful.
+    for (size_t a = 1; a < m; ++a)
+      for (size_t b = a; b > 0 && near_[found_[b]].rank < near_[found_[b - 1]].rank; --b) std::swap(found_[b], found_[b - 1]);
+    for (size_t a = 0; a < m; ++a) {
+      const std::uint32_t b = near_[found_[a]].index;
+      const Real ma = p_.m[i], mb = p_.m[b];
+      if (ma != last_ma || mb != last_mb) {
+        last_ma = ma;
+        last_mb = mb;
+        last_sq = std::sqrt(ma * mb / (ma + mb));
+      }
+      pairs_.push_back(Pair{i, b, last_sq, pair_spring(i, b)});
     }
   }
   // Wall contacts: owned particles (already in (bin, id) order) within the skin of a wall, by face.

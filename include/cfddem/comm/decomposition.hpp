@@ -36,6 +36,7 @@ class Decomposition {
   std::array<std::vector<Real>, 3> cuts_;
   std::array<int, 3> procs_{};
   std::array<int, 3> my_{};  // this rank's box index per direction
+  Vec3 my_lo_{}, my_hi_{};   // this rank's box
 };
 
 }  // namespace cfddem::comm

@@ -141,6 +141,7 @@ class DemSolver {
   };
   std::vector<std::uint32_t> seq_, rank_, cell_head_, cell_fill_, cell_of_;
   std::vector<Near> near_;
+  std::vector<std::uint32_t> found_;  // one particle's candidate partners (places in near_)
   std::vector<std::uint32_t> wp_;
   std::vector<std::uint8_t> wf_;
   std::vector<Vec3> ws_;
