@@ -25,7 +25,7 @@ DragLaw drag_of(config::Drag d) {
 // for both effective() and lag().
 struct Relaxation {
   Real x, one_minus_exp;
-  Relaxation(Real k, Real m, Real dt) : x(k * dt / m), one_minus_exp(x < 1e-8 ? 0 : -std::expm1(-x)) {}
+  Relaxation(Real k, Real m, Real dt) : x(k * dt / m), one_minus_exp(x < 1e-8 ? 0 : one_minus_exp_neg(x)) {}
 };
 
 // m/dt (1 - exp(-k dt/m)): the coefficient that relaxes m dv/dt = k (u - v) exactly over dt.

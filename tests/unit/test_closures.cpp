@@ -49,6 +49,17 @@ TEST(Closures, GunnReducesToConductionLimitAndGrowsWithRe) {
   EXPECT_NEAR(gunn_nusselt(0.5, 100, 1), ref, 1e-12 * ref);
 }
 
+TEST(Closures, OneMinusExpSeriesAgreesWithExpm1ToTheLastBits) {
+  // the series below 1/64 against the library's expm1 (correct to an ulp), over the range the relaxations
+  // see: within 4 units of round-off, and continuous where the two meet
+  for (double x = 1e-9; x < 0.1; x *= 1.01) {
+    const double ref = -std::expm1(-x);
+    EXPECT_NEAR(one_minus_exp_neg(x), ref, 4 * std::numeric_limits<double>::epsilon() * ref) << "x = " << x;
+  }
+  const double edge = 1.0 / 64;
+  EXPECT_NEAR(one_minus_exp_neg(std::nextafter(edge, 0)), one_minus_exp_neg(edge), 4e-16 * edge);
+}
+
 TEST(Kernel, WeightsSumToOneAndMatchTheHatIntegral) {
   config::DomainConfig dom{{0, 0, 0}, {0.1, 0.01, 0.1}};
   config::GridConfig gc{{10, 1, 10}, {false, false, false}};

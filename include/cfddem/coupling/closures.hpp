@@ -55,12 +55,22 @@ inline double drag_per_solids(DragLaw law, double eps, double rho, double mu, do
   return drag_beta(law, e, rho, mu, slip, d) / 1e-6;
 }
 
+// 1 - exp(-x) for x >= 0. Below 1/64 (a flow step is short against the drag's and far shorter than the
+// heating's relaxation time: nearly every particle) its Taylor series to x^7, whose remainder (below
+// x^8/8! < 6e-18 x) is under the last bit: several times cheaper than std::expm1.
+inline double one_minus_exp_neg(double x) {
+  if (x >= 1.0 / 64) return -std::expm1(-x);
+  constexpr double c3 = 1.0 / 3, c5 = 1.0 / 5, c6 = 1.0 / 6, c7 = 1.0 / 7;  // multiplications, not divisions
+  return x * (1 - x * 0.5 * (1 - x * c3 * (1 - x * 0.25 * (1 - x * c5 * (1 - x * c6 * (1 - x * c7))))));
+}
+
 // Gunn: Nu = (7 - 10 eps + 5 eps^2)(1 + 0.7 Re^0.2 Pr^1/3) + (1.33 - 2.4 eps + 1.2 eps^2) Re^0.7 Pr^1/3,
 // Re = d eps rho |u - v| / mu.
 inline double gunn_nusselt(double eps, double re, double pr) {
-  const double p3 = std::cbrt(pr), lr = std::log(re);  // Re^0.2 and Re^0.7 from one logarithm (0 at Re = 0)
-  return (7 - 10 * eps + 5 * eps * eps) * (1 + 0.7 * std::exp(0.2 * lr) * p3) +
-         (1.33 - 2.4 * eps + 1.2 * eps * eps) * std::exp(0.7 * lr) * p3;
+  // Re^0.2 Pr^1/3 and Re^0.7 Pr^1/3 from two logarithms (0 at Re = 0); std::cbrt costs more than a log
+  const double lp = std::log(pr) / 3, lr = std::log(re);
+  return (7 - 10 * eps + 5 * eps * eps) * (1 + 0.7 * std::exp(0.2 * lr + lp)) +
+         (1.33 - 2.4 * eps + 1.2 * eps * eps) * std::exp(0.7 * lr + lp);
 }
 
 }  // namespace cfddem::coupling

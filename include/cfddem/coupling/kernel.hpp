@@ -82,7 +82,8 @@ class Kernel {
         sum += w;
       }
     }
-    for (int k = 0; k < a.count; ++k) a.w[k] /= sum;
+    const Real inv = 1 / sum;  // one division: the weights then sum to 1 within a few units of round-off
+    for (int k = 0; k < a.count; ++k) a.w[k] *= inv;
   }
 
   // The faces of direction d around the cells' window with their weights: along a direction of at least
@@ -115,7 +116,8 @@ class Kernel {
       a = AxisWeights{};
       return;
     }
-    for (int k = 0; k < a.count; ++k) a.w[k] /= sum;
+    const Real inv = 1 / sum;
+    for (int k = 0; k < a.count; ++k) a.w[k] *= inv;
   }
 
  private:
