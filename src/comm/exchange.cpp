@@ -135,7 +135,7 @@ size_t migrate(const Decomposition& dec, ParticleStore& p, ContactMemos& memos, 
     pos += rec + 1 + 4 * nm;
     ++count;
   }
-  p.reserve(dst + count);  // exact: resize alone would double the capacity
+  p.reserve(dst + count);  // an eighth of headroom: resize alone would double the capacity
   p.resize(dst + count);
   pos = 0;
   for (size_t a = 0; a < count; ++a) {

@@ -25,7 +25,12 @@ void ParticleStore::add_owned(Id pid, const Vec3& pos, const Vec3& vel, Real dia
 }
 
 void ParticleStore::reserve(size_t n) {
-  visit([n](const AttributeInfo&, auto& a) { a.reserve(n); });
+  // Grown to exactly n, every attribute would be reallocated (copied and its pages faulted in anew) at each
+  // rebuild of a rank that gains particles a few at a time through migration and its halo: an eighth more
+  // makes that rare, for at most an eighth more memory on such a rank.
+  visit([n](const AttributeInfo&, auto& a) {
+    if (n > a.capacity()) a.reserve(n + n / 8);
+  });
 }
 
 void ParticleStore::resize(size_t n) {

@@ -67,7 +67,7 @@ class ParticleStore {
                  Real heat_capacity = 0);
   // Drops all ghosts (before a migration or halo rebuild).
   void clear_ghosts() { resize(n_owned_); }
-  // Reserves room for n particles in every array.
+  // Reserves room for at least n particles in every array (an eighth more when it has to grow).
   void reserve(size_t n);
   // Resizes every array; new entries are zero. Owned count is set separately.
   void resize(size_t n);
