@@ -145,6 +145,9 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
   CFD_PETSC(DMSetMatType(pda, MATAIJ));
   CFD_PETSC(DMCreateMatrix(pda, &A_));
   CFD_PETSC(MatSetOption(A_, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
+  // Every rank sets only its own rows (GasSolver::assemble_pressure), so an assembly needs no communication:
+  // without this each of the outer iterations' assemblies meets the other ranks (PetscCommBuildTwoSided).
+  CFD_PETSC(MatSetOption(A_, MAT_NO_OFF_PROC_ENTRIES, PETSC_TRUE));
   CFD_PETSC(DMCreateGlobalVector(pda, &b_));
   CFD_PETSC(DMCreateGlobalVector(pda, &x_));
   CFD_PETSC(KSPCreate(g.comm(), &ksp_));
