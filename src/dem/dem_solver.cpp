@@ -313,9 +313,20 @@ void DemSolver::build_lists() {
   for (size_t i = 0; i < all; ++i) ++cell_head_[cell_of_[i] + 1];
   std::partial_sum(cell_head_.begin(), cell_head_.end(), cell_head_.begin());
   cell_fill_.assign(cell_head_.begin(), cell_head_.end() - 1);
+  // The search runs in single precision, with the cutoff widened by more than its rounding can move a
+  // distance (coordinates within X of the corner: each off by at most 2^-24 X, the sums and squares by a
+  // few 2^-24 of the cutoff): it finds every pair within the cutoff and at most a few more just beyond
+  // it. Those are never in contact within the skin, so the forces and their order are those of the exact
+  // search, and the same on any number of ranks.
   near_.resize(all);
+  Real extent = 0;
+  for (int d = 0; d < 3; ++d) extent = std::max(extent, dec_.domain_hi()[d] - dlo[d]);
+  const Real tol = 1e-6 * (extent + 4 * width_);
+  const float skin_f = static_cast<float>(skin_ + tol);
   for (const std::uint32_t i : seq_)  // in (bin, id) order, so each cell's slice is in that order too
-    near_[cell_fill_[cell_of_[i]]++] = Near{p_.x[i][0], p_.x[i][1], p_.x[i][2], 0.5 * p_.d[i], rank_[i], i};
+    near_[cell_fill_[cell_of_[i]]++] =
+        Near{static_cast<float>(p_.x[i][0] - dlo[0]), static_cast<float>(p_.x[i][1] - dlo[1]),
+             static_cast<float>(p_.x[i][2] - dlo[2]), static_cast<float>(0.5 * p_.d[i]), rank_[i], i};
   // The spring of a contact, from the history its owned particle i carries (a short list).
   auto find = [&](size_t i, Id partner, Vec3& s) {
     if (i < n && i + 1 < memos_.start.size())
@@ -343,12 +354,15 @@ void DemSolver::build_lists() {
   // in that order in memory, so the contact loop walks it forwards.
   pairs_.clear();
   const Int plane = nb[0] * nb[1];
-  Real last_ma = -1, last_mb = -1, last_sq = 0;  // one square root per rebuild in a bed of one size
+  uniform_sq_ = 0;
+  if (all > 0 && std::all_of(p_.m.begin(), p_.m.begin() + static_cast<std::ptrdiff_t>(all), [&](Real m) { return m == p_.m[0]; }))
+    uniform_sq_ = std::sqrt(p_.m[0] * p_.m[0] / (p_.m[0] + p_.m[0]));  // the expression of reduced_sq
   for (const std::uint32_t i : seq_) {
     const bool owned_i = i < n;
     const Int ci = static_cast<Int>(cell_of_[i]);
     const Int c[3] = {ci % nb[0], (ci / nb[0]) % nb[1], ci / plane};
-    const Real xi = p_.x[i][0], yi = p_.x[i][1], zi = p_.x[i][2], ri = 0.5 * p_.d[i];
+    const float xi = static_cast<float>(p_.x[i][0] - dlo[0]), yi = static_cast<float>(p_.x[i][1] - dlo[1]),
+                zi = static_cast<float>(p_.x[i][2] - dlo[2]), ri = static_cast<float>(0.5 * p_.d[i]) + skin_f;
     const std::uint32_t rk = rank_[i];
     // A ghost's partners must be owned; the test below reads o.index < limit.
     const std::uint32_t limit = owned_i ? std::numeric_limits<std::uint32_t>::max() : static_cast<std::uint32_t>(n);
@@ -362,8 +376,8 @@ void DemSolver::build_lists() {
         std::uint32_t* out = found_.data();
         for (std::uint32_t q = q0; q < q1; ++q) {  // the three cells along x are contiguous
           const Near& o = near_[q];
-          const Real cut = ri + o.r + skin_;
-          const Real dx = o.x - xi, dy = o.y - yi, dz = o.z - zi;
+          const float cut = ri + o.r;
+          const float dx = o.x - xi, dy = o.y - yi, dz = o.z - zi;
           out[m] = q;
           m += (dx * dx + dy * dy + dz * dz < cut * cut) & (o.rank > rk) & (o.index < limit);
         }
@@ -374,13 +388,7 @@ void DemSolver::build_lists() {
       for (size_t b = a; b > 0 && near_[found_[b]].rank < near_[found_[b - 1]].rank; --b) std::swap(found_[b], found_[b - 1]);
     for (size_t a = 0; a < m; ++a) {
       const std::uint32_t b = near_[found_[a]].index;
-      const Real ma = p_.m[i], mb = p_.m[b];
-      if (ma != last_ma || mb != last_mb) {
-        last_ma = ma;
-        last_mb = mb;
-        last_sq = std::sqrt(ma * mb / (ma + mb));
-      }
-      pairs_.push_back(Pair{i, b, last_sq, pair_spring(i, b)});
+      pairs_.push_back(Pair{i, b, pair_spring(i, b)});
     }
   }
   // Wall contacts: owned particles (already in (bin, id) order) within the skin of a wall, by face.
@@ -429,7 +437,7 @@ void DemSolver::compute_forces(Real dt) {
     const Vec3 wn = cross(wsum, nv);
     const Vec3 vrel{p_.v[a][0] - p_.v[b][0] + wn[0], p_.v[a][1] - p_.v[b][1] + wn[1], p_.v[a][2] - p_.v[b][2] + wn[2]};
     Vec3 ft;
-    const Vec3 F = contact_force(L, q.sq, nv, rs - r, vrel, q.s, dt, ft);
+    const Vec3 F = contact_force(L, reduced_sq(a, b), nv, rs - r, vrel, q.s, dt, ft);
     const Vec3 t = cross(nv, ft);
     // ghosts have accumulators too (never read): no branch in the hot loop
     for (int c = 0; c < 3; ++c) {

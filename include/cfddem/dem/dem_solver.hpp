@@ -125,18 +125,26 @@ class DemSolver {
   particles::ContactMemos memos_, memo_scratch_;
   Real skin_ = 0, width_ = 0, d_max_ = 0;
   // particle pairs within the cutoff (local indices, a first in (bin, id) order) and wall contacts
-  struct Pair {
+  struct Pair {  // 32 bytes: the contact loop streams them, most of them apart
     std::uint32_t a, b;
-    Real sq;  // square root of the reduced mass [sqrt(kg)]
-    Vec3 s;   // tangential spring [m]
+    Vec3 s;  // tangential spring [m]
   };
   std::vector<Pair> pairs_;
+  // The square root of the reduced mass of a pair, sqrt(m_a m_b / (m_a + m_b)), taken only for pairs in
+  // contact; when all particles on the rank (owned and ghosts) weigh the same, the one value (uniform_sq_
+  // > 0, set by build_lists).
+  Real reduced_sq(std::uint32_t a, std::uint32_t b) const {
+    if (uniform_sq_ > 0) return uniform_sq_;
+    const Real ma = p_.m[a], mb = p_.m[b];
+    return std::sqrt(ma * mb / (ma + mb));
+  }
+  Real uniform_sq_ = 0;
   std::vector<std::uint64_t> key_;  // bin of each particle (owned and ghost) at the last rebuild
   std::uint64_t bin_count_[3] = {1, 1, 1};  // the bins of the whole domain (order_keys)
   Real bin_inv_[3] = {0, 0, 0};             // bins per metre
   // The neighbour search's work arrays, kept from one rebuild to the next (no allocation per rebuild).
-  struct Near {  // a particle's copy in its cell's slice of near_
-    Real x, y, z, r;
+  struct Near {  // a particle's copy in its cell's slice of near_: single precision, 24 bytes
+    float x, y, z, r;  // position relative to the domain's corner, radius [m]
     std::uint32_t rank, index;
   };
   std::vector<std::uint32_t> seq_, rank_, cell_head_, cell_fill_, cell_of_;
