@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <limits>
 #include <numeric>
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 #include "cfddem/core/error.hpp"
 #include "cfddem/core/hot.hpp"
@@ -252,6 +255,7 @@ void DemSolver::rank_order(size_t n, size_t all) {
   for (size_t k = 0; k < all; ++k) rank_[seq_[k]] = static_cast<std::uint32_t>(k);
 }
 
+CFDDEM_HOT_CLONES
 void DemSolver::build_lists() {
   const size_t n = p_.n_owned(), all = p_.size();
   order_keys(all);
@@ -318,15 +322,23 @@ void DemSolver::build_lists() {
   // few 2^-24 of the cutoff): it finds every pair within the cutoff and at most a few more just beyond
   // it. Those are never in contact within the skin, so the forces and their order are those of the exact
   // search, and the same on any number of ranks.
-  near_.resize(all);
   Real extent = 0;
   for (int d = 0; d < 3; ++d) extent = std::max(extent, dec_.domain_hi()[d] - dlo[d]);
   const Real tol = 1e-6 * (extent + 4 * width_);
   const float skin_f = static_cast<float>(skin_ + tol);
-  for (const std::uint32_t i : seq_)  // in (bin, id) order, so each cell's slice is in that order too
-    near_[cell_fill_[cell_of_[i]]++] =
-        Near{static_cast<float>(p_.x[i][0] - dlo[0]), static_cast<float>(p_.x[i][1] - dlo[1]),
-             static_cast<float>(p_.x[i][2] - dlo[2]), static_cast<float>(0.5 * p_.d[i]), rank_[i], i};
+  auto near_x = [&](std::uint32_t i, int d) { return static_cast<float>(p_.x[i][d] - dlo[d]); };
+  if (all >= static_cast<size_t>(std::numeric_limits<std::int32_t>::max()))  // the search compares them as int32
+    throw Error(format("%zu particles on rank %d: the neighbour search holds at most 2^31 - 1 a rank", all, dec_.rank()));
+  near_.resize(all);
+  for (const std::uint32_t i : seq_) {  // in (bin, id) order, so each cell's slice is in that order too
+    const std::uint32_t q = cell_fill_[cell_of_[i]]++;
+    near_.x[q] = near_x(i, 0);
+    near_.y[q] = near_x(i, 1);
+    near_.z[q] = near_x(i, 2);
+    near_.r[q] = static_cast<float>(0.5 * p_.d[i]);
+    near_.rank[q] = rank_[i];
+    near_.index[q] = i;
+  }
   // The spring of a contact, from the history its owned particle i carries (a short list).
   auto find = [&](size_t i, Id partner, Vec3& s) {
     if (i < n && i + 1 < memos_.start.size())
@@ -353,42 +365,79 @@ void DemSolver::build_lists() {
   // after it (a pair of two ghosts belongs to other ranks), sorted among themselves. Owned particles are
   // in that order in memory, so the contact loop walks it forwards.
   pairs_.clear();
-  const Int plane = nb[0] * nb[1];
   uniform_sq_ = 0;
   if (all > 0 && std::all_of(p_.m.begin(), p_.m.begin() + static_cast<std::ptrdiff_t>(all), [&](Real m) { return m == p_.m[0]; }))
     uniform_sq_ = std::sqrt(p_.m[0] * p_.m[0] / (p_.m[0] + p_.m[0]));  // the expression of reduced_sq
-  for (const std::uint32_t i : seq_) {
-    const bool owned_i = i < n;
-    const Int ci = static_cast<Int>(cell_of_[i]);
-    const Int c[3] = {ci % nb[0], (ci / nb[0]) % nb[1], ci / plane};
-    const float xi = static_cast<float>(p_.x[i][0] - dlo[0]), yi = static_cast<float>(p_.x[i][1] - dlo[1]),
-                zi = static_cast<float>(p_.x[i][2] - dlo[2]), ri = static_cast<float>(0.5 * p_.d[i]) + skin_f;
+#if defined(__SSE2__)
+  // The 16 ways 4 lanes can pass the test: the passing lanes packed first, and how many there are.
+  static constexpr std::uint32_t kPack[16][4] = {{0, 0, 0, 0}, {0, 0, 0, 0}, {1, 0, 0, 0}, {0, 1, 0, 0}, {2, 0, 0, 0}, {0, 2, 0, 0},
+                                                 {1, 2, 0, 0}, {0, 1, 2, 0}, {3, 0, 0, 0}, {0, 3, 0, 0}, {1, 3, 0, 0}, {0, 1, 3, 0},
+                                                 {2, 3, 0, 0}, {0, 2, 3, 0}, {1, 2, 3, 0}, {0, 1, 2, 3}};
+  static constexpr std::uint32_t kPassed[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
+#endif
+  auto partners = [&](std::uint32_t i, const Int c[3]) {
+    const float xi = near_x(i, 0), yi = near_x(i, 1), zi = near_x(i, 2), ri = static_cast<float>(0.5 * p_.d[i]) + skin_f;
     const std::uint32_t rk = rank_[i];
-    // A ghost's partners must be owned; the test below reads o.index < limit.
-    const std::uint32_t limit = owned_i ? std::numeric_limits<std::uint32_t>::max() : static_cast<std::uint32_t>(n);
+    // A ghost's partners must be owned; the test below reads index < limit.
+    const std::int32_t limit = i < n ? std::numeric_limits<std::int32_t>::max() : static_cast<std::int32_t>(n);
     size_t m = 0;  // candidates found: their places in near_, kept without a branch (found_[m] written always)
     for (Int k = std::max<Int>(0, c[2] - (half ? 0 : 1)); k <= std::min<Int>(nb[2] - 1, c[2] + 1); ++k)
       for (Int j = std::max<Int>(0, c[1] - (half && k == c[2] ? 0 : 1)); j <= std::min<Int>(nb[1] - 1, c[1] + 1); ++j) {
         const Int row = (k * nb[1] + j) * nb[0];
         const std::uint32_t q0 = cell_head_[row + std::max<Int>(0, c[0] - (half && k == c[2] && j == c[1] ? 0 : 1))];
         const std::uint32_t q1 = cell_head_[row + std::min<Int>(nb[0] - 1, c[0] + 1) + 1];
-        if (found_.size() < m + (q1 - q0)) found_.resize(2 * (m + (q1 - q0)));
+        if (found_.size() < m + (q1 - q0) + kLanes) found_.resize(2 * (m + (q1 - q0) + kLanes));
         std::uint32_t* out = found_.data();
-        for (std::uint32_t q = q0; q < q1; ++q) {  // the three cells along x are contiguous
-          const Near& o = near_[q];
-          const float cut = ri + o.r;
-          const float dx = o.x - xi, dy = o.y - yi, dz = o.z - zi;
-          out[m] = q;
-          m += (dx * dx + dy * dy + dz * dz < cut * cut) & (o.rank > rk) & (o.index < limit);
+        // the three cells along x are contiguous; 4 at a time (SSE2, in every x86-64), the last group masked
+        // by q < q1 (the arrays' padding keeps the reads inside them); the passing ones stored packed
+#if defined(__SSE2__)
+        const __m128 xv = _mm_set1_ps(xi), yv = _mm_set1_ps(yi), zv = _mm_set1_ps(zi), rv = _mm_set1_ps(ri);
+        const __m128i rkv = _mm_set1_epi32(static_cast<std::int32_t>(rk)), lim = _mm_set1_epi32(limit), lane = _mm_setr_epi32(0, 1, 2, 3);
+        for (std::uint32_t q = q0; q < q1; q += 4) {
+          const __m128 dx = _mm_sub_ps(_mm_loadu_ps(&near_.x[q]), xv), dy = _mm_sub_ps(_mm_loadu_ps(&near_.y[q]), yv),
+                       dz = _mm_sub_ps(_mm_loadu_ps(&near_.z[q]), zv), cut = _mm_add_ps(_mm_loadu_ps(&near_.r[q]), rv);
+          const __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
+          const __m128i rank = _mm_loadu_si128(reinterpret_cast<const __m128i*>(&near_.rank[q]));
+          const __m128i index = _mm_loadu_si128(reinterpret_cast<const __m128i*>(&near_.index[q]));
+          const __m128i in = _mm_and_si128(
+              _mm_and_si128(_mm_castps_si128(_mm_cmplt_ps(d2, _mm_mul_ps(cut, cut))), _mm_cmpgt_epi32(rank, rkv)),
+              _mm_and_si128(_mm_cmplt_epi32(index, lim), _mm_cmplt_epi32(lane, _mm_set1_epi32(static_cast<std::int32_t>(q1 - q)))));
+          const int bits = _mm_movemask_ps(_mm_castsi128_ps(in));
+          const __m128i pack = _mm_loadu_si128(reinterpret_cast<const __m128i*>(kPack[bits]));
+          _mm_storeu_si128(reinterpret_cast<__m128i*>(out + m), _mm_add_epi32(pack, _mm_set1_epi32(static_cast<std::int32_t>(q))));
+          m += kPassed[bits];
         }
+#else
+        for (std::uint32_t q = q0; q < q1; ++q) {
+          const float cut = ri + near_.r[q];
+          const float dx = near_.x[q] - xi, dy = near_.y[q] - yi, dz = near_.z[q] - zi;
+          out[m] = q;
+          m += (dx * dx + dy * dy + dz * dz < cut * cut) & (near_.rank[q] > rk) & (near_.index[q] < static_cast<std::uint32_t>(limit));
+        }
+#endif
       }
     // With the half stencil the partners come in (bin, id) order (cells in order, each cell's slice in
     // order); the full one needs this insertion sort of a handful.
     for (size_t a = 1; a < m; ++a)
-      for (size_t b = a; b > 0 && near_[found_[b]].rank < near_[found_[b - 1]].rank; --b) std::swap(found_[b], found_[b - 1]);
+      for (size_t b = a; b > 0 && near_.rank[found_[b]] < near_.rank[found_[b - 1]]; --b) std::swap(found_[b], found_[b - 1]);
     for (size_t a = 0; a < m; ++a) {
-      const std::uint32_t b = near_[found_[a]].index;
+      const std::uint32_t b = near_.index[found_[a]];
       pairs_.push_back(Pair{i, b, pair_spring(i, b)});
+    }
+  };
+  if (half) {
+    // The cells are the ordering bins, so near_ is in (bin, id) order already: walk it cell by cell.
+    for (Int k = 0; k < nb[2]; ++k)
+      for (Int j = 0; j < nb[1]; ++j)
+        for (Int x = 0; x < nb[0]; ++x) {
+          const Int c[3] = {x, j, k}, cell = (k * nb[1] + j) * nb[0] + x;
+          for (std::uint32_t q = cell_head_[cell]; q < cell_head_[cell + 1]; ++q) partners(near_.index[q], c);
+        }
+  } else {
+    for (const std::uint32_t i : seq_) {
+      const Int ci = static_cast<Int>(cell_of_[i]);
+      const Int c[3] = {ci % nb[0], (ci / nb[0]) % nb[1], ci / (nb[0] * nb[1])};
+      partners(i, c);
     }
   }
   // Wall contacts: owned particles (already in (bin, id) order) within the skin of a wall, by face.
@@ -568,7 +617,7 @@ long long DemSolver::count_overlaps(Real fraction, const std::function<bool(part
 
 size_t DemSolver::bytes() const {
   size_t b = p_.bytes() + pairs_.capacity() * sizeof(Pair) + wp_.capacity() * 4 + ws_.capacity() * sizeof(Vec3) +
-             wf_.capacity() + key_.capacity() * 8 + near_.capacity() * sizeof(Near);
+             wf_.capacity() + key_.capacity() * 8 + near_.bytes();
   for (const auto* v : {&seq_, &rank_, &cell_head_, &cell_fill_, &cell_of_}) b += v->capacity() * 4;
   for (const auto* m : {&memos_, &memo_scratch_}) b += m->start.capacity() * 4 + m->e.capacity() * sizeof(particles::ContactMemo);
   return b;

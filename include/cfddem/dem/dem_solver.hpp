@@ -143,12 +143,21 @@ class DemSolver {
   std::uint64_t bin_count_[3] = {1, 1, 1};  // the bins of the whole domain (order_keys)
   Real bin_inv_[3] = {0, 0, 0};             // bins per metre
   // The neighbour search's work arrays, kept from one rebuild to the next (no allocation per rebuild).
-  struct Near {  // a particle's copy in its cell's slice of near_: single precision, 24 bytes
-    float x, y, z, r;  // position relative to the domain's corner, radius [m]
-    std::uint32_t rank, index;
+  // Each particle's copy in its cell's slice, in single precision (24 bytes a particle) and as separate
+  // arrays, so that the search tests 4 candidates at once: position relative to the domain's corner and
+  // radius [m], place in (bin, id) order, index in the store; padded by kLanes entries that match nothing.
+  static constexpr int kLanes = 4;
+  struct Near {
+    std::vector<float> x, y, z, r;
+    std::vector<std::uint32_t> rank, index;
+    void resize(size_t n) {
+      for (auto* v : {&x, &y, &z, &r}) v->assign(n + kLanes, 0.0f);
+      for (auto* v : {&rank, &index}) v->assign(n + kLanes, 0);
+    }
+    size_t bytes() const { return 6 * 4 * x.capacity(); }
   };
   std::vector<std::uint32_t> seq_, rank_, cell_head_, cell_fill_, cell_of_;
-  std::vector<Near> near_;
+  Near near_;
   std::vector<std::uint32_t> found_;  // one particle's candidate partners (places in near_)
   std::vector<std::uint32_t> wp_;
   std::vector<std::uint8_t> wf_;
