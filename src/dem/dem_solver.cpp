@@ -102,7 +102,8 @@ void DemSolver::collect_memos(bool once_when_staying, ContactMemos& m) const {
   m.start.assign(n + 1, 0);
   for (size_t i = 0; i < n; ++i) m.start[i + 1] = m.start[i] + count[i];
   m.e.resize(m.start[n]);
-  std::vector<std::uint32_t> fill(m.start.begin(), m.start.end() - 1);
+  std::vector<std::uint32_t>& fill = count;  // each particle's next place
+  std::copy(m.start.begin(), m.start.end() - 1, fill.begin());
   for (const Pair& q : pairs_)
     if (touching(q.s)) {
       if (q.a < n) m.e[fill[q.a]++] = ContactMemo{p_.id[q.b], q.s};
@@ -181,6 +182,7 @@ void DemSolver::rebuild() {
   ++rebuilds_;
 }
 
+CFDDEM_HOT_CLONES
 void DemSolver::order_keys(size_t count) {
   // Bins of the whole domain, the same on every rank count: (bin, id) orders particles and contacts.
   const Vec3 lo = dec_.domain_lo(), hi = dec_.domain_hi();
@@ -189,14 +191,11 @@ void DemSolver::order_keys(size_t count) {
   for (int d = 0; d < 3; ++d) {
     nb[d] = static_cast<std::uint64_t>(std::clamp<Real>(std::floor((hi[d] - lo[d]) / width_), 1, 1 << 20));
     inv[d] = nb[d] / (hi[d] - lo[d]);
+    bin_lo_[d] = lo[d];
   }
   key_.resize(count);
-  for (size_t i = 0; i < count; ++i) {
-    std::uint64_t c[3];
-    for (int d = 0; d < 3; ++d)
-      c[d] = static_cast<std::uint64_t>(std::clamp<Real>(std::floor((p_.x[i][d] - lo[d]) * inv[d]), 0, nb[d] - 1));
-    key_[i] = (c[2] * nb[1] + c[1]) * nb[0] + c[0];
-  }
+  for (size_t i = 0; i < count; ++i)
+    key_[i] = (bin_of(p_.x[i][2], 2) * nb[1] + bin_of(p_.x[i][1], 1)) * nb[0] + bin_of(p_.x[i][0], 0);
 }
 
 std::vector<std::uint32_t> DemSolver::spatial_order() {
@@ -269,7 +268,7 @@ void DemSolver::build_lists() {
   double cells = 1;
   for (int d = 0; d < 3; ++d) {
     auto bin = [&](Real x) {
-      return static_cast<Int>(std::clamp<Real>(std::floor((x - dlo[d]) * bin_inv_[d]), 0, bin_count_[d] - 1));
+      return static_cast<Int>(bin_of(x, d));
     };
     bin0[d] = bin(blo[d] - width_);
     nb[d] = bin(bhi[d] + width_) - bin0[d] + 1;
@@ -279,11 +278,11 @@ void DemSolver::build_lists() {
   bool half = cells <= limit;
   cell_of_.resize(all);
   if (half) {
-    // Each particle's bin as order_keys computed it (the same expression), relative to this box's corner.
+    // Each particle's bin as order_keys computed it, relative to this box's corner.
     for (size_t i = 0; i < all && half; ++i) {
       Int c[3];
       for (int d = 0; d < 3; ++d) {
-        c[d] = static_cast<Int>(std::clamp<Real>(std::floor((p_.x[i][d] - dlo[d]) * bin_inv_[d]), 0, bin_count_[d] - 1)) - bin0[d];
+        c[d] = static_cast<Int>(bin_of(p_.x[i][d], d)) - bin0[d];
         half = half && c[d] >= 0 && c[d] < nb[d];  // else (never seen) the full stencil below
       }
       cell_of_[i] = static_cast<std::uint32_t>((c[2] * nb[1] + c[1]) * nb[0] + c[0]);

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <type_traits>
 #include <stdexcept>
 
@@ -44,23 +45,38 @@ void ParticleStore::move(size_t src, size_t dst) {
 
 void ParticleStore::permute_owned(const std::vector<std::uint32_t>& order) {
   if (order.size() != n_owned_) throw std::logic_error("ParticleStore::permute_owned");
-  // Through one scratch buffer that keeps its memory: a fresh copy per attribute and rebuild (megabytes,
-  // mapped anew above glibc's mmap threshold) cost more in page faults than the permutation itself.
+  // Between two rebuilds few particles change bins: the permutation is mostly fixed points. Its cycles are
+  // listed once (each as its places k, k' = order[k], ... in cycles_, ended by a marker) and every
+  // attribute is moved along them in place, so only the particles that move are read and written.
+  constexpr std::uint32_t kEnd = std::numeric_limits<std::uint32_t>::max();
+  cycles_.clear();
+  seen_.assign(n_owned_, 0);
+  for (std::uint32_t k = 0; k < n_owned_; ++k) {
+    if (seen_[k] || order[k] == k) continue;
+    for (std::uint32_t j = k; !seen_[j]; j = order[j]) {
+      seen_[j] = 1;
+      cycles_.push_back(j);
+    }
+    cycles_.push_back(kEnd);
+  }
+  if (cycles_.empty()) return;
   visit([&](const AttributeInfo&, auto& a) {
     using T = typename std::decay_t<decltype(a)>::value_type;
-    static_assert(std::is_trivially_copyable_v<T> && alignof(T) <= alignof(Real));
-    const size_t words = (n_owned_ * sizeof(T) + sizeof(Real) - 1) / sizeof(Real);
-    if (scratch_.size() < words) scratch_.resize(words);
-    T* old = reinterpret_cast<T*>(scratch_.data());
-    std::memcpy(static_cast<void*>(old), a.data(), n_owned_ * sizeof(T));
-    for (size_t k = 0; k < order.size(); ++k) a[k] = old[order[k]];
+    static_assert(std::is_trivially_copyable_v<T>);
+    for (size_t c = 0; c < cycles_.size(); ++c) {  // a[k] = a[order[k]] along the cycle, the first saved
+      const std::uint32_t first = cycles_[c];
+      const T saved = a[first];
+      std::uint32_t j = first;
+      for (++c; cycles_[c] != kEnd; j = cycles_[c++]) a[j] = a[cycles_[c]];
+      a[j] = saved;
+    }
   });
 }
 
 size_t ParticleStore::bytes() const {
   size_t b = 0;
   visit([&b](const AttributeInfo&, const auto& a) { b += a.capacity() * sizeof(a[0]); });
-  b += scratch_.capacity() * sizeof(Real);
+  b += cycles_.capacity() * 4 + seen_.capacity();
   return b;
 }
 

@@ -10,6 +10,7 @@
 // A pair between an owned particle and a ghost is computed on both ranks, each keeping its own particle's
 // side; the tangential spring of each contact travels with its particles through migrations.
 #pragma once
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -142,6 +143,12 @@ class DemSolver {
   std::vector<std::uint64_t> key_;  // bin of each particle (owned and ghost) at the last rebuild
   std::uint64_t bin_count_[3] = {1, 1, 1};  // the bins of the whole domain (order_keys)
   Real bin_inv_[3] = {0, 0, 0};             // bins per metre
+  Real bin_lo_[3] = {0, 0, 0};              // the domain's corner
+  // The bin of coordinate x along d, clamped to the domain's: floor, by truncating the clamped value
+  // (the same for every finite x, and no call to floor in a build for baseline x86-64).
+  std::uint64_t bin_of(Real x, int d) const {
+    return static_cast<std::uint64_t>(std::clamp<Real>((x - bin_lo_[d]) * bin_inv_[d], 0, static_cast<Real>(bin_count_[d] - 1)));
+  }
   // The neighbour search's work arrays, kept from one rebuild to the next (no allocation per rebuild).
   // Each particle's copy in its cell's slice, in single precision (24 bytes a particle) and as separate
   // arrays, so that the search tests 4 candidates at once: position relative to the domain's corner and
@@ -150,9 +157,15 @@ class DemSolver {
   struct Near {
     std::vector<float> x, y, z, r;
     std::vector<std::uint32_t> rank, index;
-    void resize(size_t n) {
-      for (auto* v : {&x, &y, &z, &r}) v->assign(n + kLanes, 0.0f);
-      for (auto* v : {&rank, &index}) v->assign(n + kLanes, 0);
+    void resize(size_t n) {  // the padding zero: rank 0 is never after anyone's
+      for (auto* v : {&x, &y, &z, &r}) {
+        v->resize(n + kLanes);
+        std::fill(v->begin() + static_cast<std::ptrdiff_t>(n), v->end(), 0.0f);
+      }
+      for (auto* v : {&rank, &index}) {
+        v->resize(n + kLanes);
+        std::fill(v->begin() + static_cast<std::ptrdiff_t>(n), v->end(), 0u);
+      }
     }
     size_t bytes() const { return 6 * 4 * x.capacity(); }
   };

@@ -125,7 +125,8 @@ class ParticleStore {
   }
   bool thermal_, coupled_;
   size_t n_owned_ = 0;
-  std::vector<Real> scratch_;  // permute_owned's copy of one attribute, kept between calls
+  std::vector<std::uint32_t> cycles_;  // permute_owned's cycles, kept between calls
+  std::vector<std::uint8_t> seen_;
 };
 
 }  // namespace cfddem::particles
