@@ -377,65 +377,95 @@ void Coupler::deposit(Real dt) {
     const PetscScalar* T = T_raw ? T_raw->data() : nullptr;
     const Raw U[3] = {{gas_.u(0).l, true}, {gas_.u(1).l, true}, {gas_.u(2).l, true}};
     const Real T_uniform = gas_.uniform_T();
+    // In blocks of particles, three passes each: the gas state at the particles (gathers through the
+    // stencils), the closures (arithmetic only: the particles of a block overlap in the processor, where one
+    // particle's chain of divisions, roots and exponentials would stall it), the sources onto the faces
+    // and cells. Each particle's arithmetic and the order of the sums are those of one pass per particle.
     with_shape(g.cells(), [&](auto shape) {
       using S = decltype(shape);
-      for (size_t i = 0; i < n; ++i) {
-        const Stencil& s = stencils_[i];
-        const Real V = particles::sphere_volume(p.d[i]);
-        Real e = 0, r = 0, Tg = 0;
-        for_cells<S>(s.cell, cells_, [&](std::ptrdiff_t c, Real w) {
-          e += w * eps[c];
-          r += w * rho[c];
-          Tg += w * (T ? T[c] : T_uniform);
-        });
-        e_[i] = e;
-        VelocityFaces vf[3];
-        Vec3 u{0, 0, 0};
-        for_components([&](auto cc) {
-          constexpr int c = cc;
-          velocity_faces<S, c>(s.cell, s.face, faces_, cells_, eps.data(), e, vf[c]);
-          for (int k = 0; k < vf[c].n; ++k) u[c] += vf[c].we[k] * U[c][vf[c].face[k]];
-        });
-        Real slip2 = 0;
-        for (int c = 0; c < 3; ++c) slip2 += (u[c] - p.v[i][c]) * (u[c] - p.v[i][c]);
-        const Real slip = std::sqrt(slip2), mu = pr.mu(Tg);
-        if (drag_ != DragLaw::None) {
-          const Real k = drag_per_solids(drag_, e, r, mu, slip, p.d[i]) * V;
-          // A fixed particle does not relax: it takes k (u - 0). A free one takes the exact relaxation over
-          // the step, with its other forces as in the last flow step (the first step: gravity).
-          const Relaxation relax(frozen ? 0 : k, p.m[i], dt);
-          const Real ce = frozen ? k : effective(k, p.m[i], dt, relax);
-          Vec3 vr = p.v[i];
-          if (!frozen && k > 0) {
-            Vec3 a = cfg_.gravity;
-            if (acc_dt_ > 0)
-              for (int c = 0; c < 3; ++c) a[c] = p.fn[i][c] / (p.m[i] * acc_dt_);
-            if (gpf) {
-              const Vec3 gp = grad_p<S>(s.cell, s.face, faces_, cells_, gpf);
-              for (int c = 0; c < 3; ++c) a[c] -= V * gp[c] / p.m[i];
+      constexpr size_t kBlock = 32;
+      struct {
+        Real rho[kBlock], Tg[kBlock];
+        Vec3 u[kBlock], gp[kBlock];
+        std::vector<VelocityFaces> vf = std::vector<VelocityFaces>(3 * kBlock);  // 84 KB: off the stack
+      } B;
+      for (size_t i0 = 0; i0 < n; i0 += kBlock) {
+        const size_t nb = std::min(kBlock, n - i0);
+        for (size_t b = 0; b < nb; ++b) {  // gather
+          const size_t i = i0 + b;
+          const Stencil& s = stencils_[i];
+          Real e = 0, r = 0, Tg = 0;
+          for_cells<S>(s.cell, cells_, [&](std::ptrdiff_t c, Real w) {
+            e += w * eps[c];
+            r += w * rho[c];
+            Tg += w * (T ? T[c] : T_uniform);
+          });
+          e_[i] = e;
+          B.rho[b] = r;
+          B.Tg[b] = Tg;
+          Vec3 u{0, 0, 0};
+          for_components([&](auto cc) {
+            constexpr int c = cc;
+            VelocityFaces& vf = B.vf[3 * b + c];
+            velocity_faces<S, c>(s.cell, s.face, faces_, cells_, eps.data(), e, vf);
+            for (int k = 0; k < vf.n; ++k) u[c] += vf.we[k] * U[c][vf.face[k]];
+          });
+          B.u[b] = u;
+          if (gpf && !frozen) B.gp[b] = grad_p<S>(s.cell, s.face, faces_, cells_, gpf);
+        }
+        for (size_t b = 0; b < nb; ++b) {  // closures
+          const size_t i = i0 + b;
+          const Real V = particles::sphere_volume(p.d[i]), e = e_[i], r = B.rho[b], Tg = B.Tg[b];
+          const Vec3& u = B.u[b];
+          Real slip2 = 0;
+          for (int c = 0; c < 3; ++c) slip2 += (u[c] - p.v[i][c]) * (u[c] - p.v[i][c]);
+          const Real slip = std::sqrt(slip2), mu = pr.mu(Tg);
+          if (drag_ != DragLaw::None) {
+            const Real k = drag_per_solids(drag_, e, r, mu, slip, p.d[i]) * V;
+            // A fixed particle does not relax: it takes k (u - 0). A free one takes the exact relaxation over
+            // the step, with its other forces as in the last flow step (the first step: gravity).
+            const Relaxation relax(frozen ? 0 : k, p.m[i], dt);
+            const Real ce = frozen ? k : effective(k, p.m[i], dt, relax);
+            Vec3 vr = p.v[i];
+            if (!frozen && k > 0) {
+              Vec3 a = cfg_.gravity;
+              if (acc_dt_ > 0)
+                for (int c = 0; c < 3; ++c) a[c] = p.fn[i][c] / (p.m[i] * acc_dt_);
+              if (gpf)
+                for (int c = 0; c < 3; ++c) a[c] -= V * B.gp[b][c] / p.m[i];
+              const Real phi = lag(relax, dt);
+              for (int c = 0; c < 3; ++c) vr[c] += a[c] * phi;
             }
-            const Real phi = lag(relax, dt);
-            for (int c = 0; c < 3; ++c) vr[c] += a[c] * phi;
+            c_eff_[i] = ce;
+            v_ref_[i] = vr;
           }
-          c_eff_[i] = ce;
-          v_ref_[i] = vr;
-          // The particle gets ce (sum_f w'_f u_f - v*) with w'_f = w_f eps_f / e: face f loses w'_f ce u_f
-          // and w_f ce v*.
-          for (int c = 0; c < 3; ++c) {
-            for (int k = 0; k < vf[c].n; ++k) fa[6 * vf[c].face[k] + 2 * c] += vf[c].we[k] * ce;
-            for (int k = 0; k < vf[c].n; ++k) fa[6 * vf[c].face[k] + 2 * c + 1] += vf[c].w[k] * ce * vr[c];
+          if (heat_) {
+            const Real kg = pr.k(Tg), re = p.d[i] * e * r * slip / mu, prn = mu * pr.cfg.cp / kg;
+            const Real hA = gunn_nusselt(e, re, prn) * kg / p.d[i] * M_PI * p.d[i] * p.d[i];
+            const Real mc = p.m[i] * p.cp[i];
+            h_eff_[i] = effective(hA, mc, dt, Relaxation(hA, mc, dt));
           }
         }
-        if (heat_) {
-          const Real kg = pr.k(Tg), re = p.d[i] * e * r * slip / mu, prn = mu * pr.cfg.cp / kg;
-          const Real hA = gunn_nusselt(e, re, prn) * kg / p.d[i] * M_PI * p.d[i] * p.d[i];
-          const Real mc = p.m[i] * p.cp[i];
-          const Real he = effective(hA, mc, dt, Relaxation(hA, mc, dt));
-          h_eff_[i] = he;
-          for_cells<S>(s.cell, cells_, [&](std::ptrdiff_t c, Real w) {
-            ca[3 * c + 1] += w * he;
-            ca[3 * c + 2] += w * he * p.T[i];
-          });
+        for (size_t b = 0; b < nb; ++b) {  // sources
+          const size_t i = i0 + b;
+          if (drag_ != DragLaw::None) {
+            // The particle gets ce (sum_f w'_f u_f - v*) with w'_f = w_f eps_f / e: face f loses w'_f ce u_f
+            // and w_f ce v*.
+            const Real ce = c_eff_[i];
+            const Vec3& vr = v_ref_[i];
+            for (int c = 0; c < 3; ++c) {
+              const VelocityFaces& vf = B.vf[3 * b + c];
+              for (int k = 0; k < vf.n; ++k) fa[6 * vf.face[k] + 2 * c] += vf.we[k] * ce;
+              for (int k = 0; k < vf.n; ++k) fa[6 * vf.face[k] + 2 * c + 1] += vf.w[k] * ce * vr[c];
+            }
+          }
+          if (heat_) {
+            const Real he = h_eff_[i];
+            for_cells<S>(stencils_[i].cell, cells_, [&](std::ptrdiff_t c, Real w) {
+              ca[3 * c + 1] += w * he;
+              ca[3 * c + 2] += w * he * p.T[i];
+            });
+          }
         }
       }
     });
