@@ -1,7 +1,6 @@
 #include "cfddem/particles/store.hpp"
 
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <type_traits>
 #include <stdexcept>

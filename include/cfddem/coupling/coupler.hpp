@@ -91,7 +91,7 @@ class Coupler {
   DM fda3_ = nullptr;                  // face pressure gradient, 3 components (pressure_force only)
   Vec gpl_ = nullptr, gpg_ = nullptr;
   std::vector<Stencil> stencils_;    // per owned particle, each step (frozen particles: once)
-  std::vector<Real> c_eff_, h_eff_, e_;  // per owned particle, from deposit to exchange (e_: gas fraction)  // per owned particle, from deposit to exchange
+  std::vector<Real> c_eff_, h_eff_, e_;  // per owned particle, from deposit to exchange (e_: gas fraction)
   std::vector<Vec3> v_ref_;          // the velocity the drag acts against, v* = v + a phi (see lag())
   Real acc_dt_ = 0;                  // time over which ParticleStore::fn has summed (0: nothing yet)
   ExchangeTotals totals_;
