@@ -21,6 +21,15 @@ if(NOT HDF5_IS_PARALLEL)
   message(FATAL_ERROR "cfddem needs the parallel (MPI) HDF5: install libhdf5-openmpi-dev")
 endif()
 find_package(yaml-cpp REQUIRED)
+# METIS 5 (Debian's libmetis-dev) has no CMake config and no .pc file.
+find_path(METIS_INCLUDE_DIR metis.h)
+find_library(METIS_LIBRARY metis)
+if(NOT METIS_INCLUDE_DIR OR NOT METIS_LIBRARY)
+  message(FATAL_ERROR "cfddem needs METIS 5 (metis.h and libmetis): install libmetis-dev (tools/setup does)")
+endif()
+add_library(METIS::METIS UNKNOWN IMPORTED)
+set_target_properties(METIS::METIS PROPERTIES IMPORTED_LOCATION ${METIS_LIBRARY}
+                      INTERFACE_INCLUDE_DIRECTORIES ${METIS_INCLUDE_DIR})
 
 # PETSc's pkg-config flags carry -D_FORTIFY_SOURCE=2 -Wdate-time; keep only what we need.
 get_target_property(_petsc_cflags PkgConfig::PETSC INTERFACE_COMPILE_OPTIONS)
@@ -56,7 +65,8 @@ cfddem_module(bc     SOURCES src/bc/boundaries.cpp DEPS cfddem_grid)
 cfddem_module(gas    SOURCES src/gas/gas_solver.cpp src/gas/pressure.cpp src/gas/properties.cpp src/gas/porous.cpp
                      DEPS cfddem_bc HDF5::HDF5)
 cfddem_module(particles SOURCES src/particles/store.cpp DEPS cfddem_core)
-cfddem_module(comm   SOURCES src/comm/decomposition.cpp src/comm/exchange.cpp DEPS cfddem_particles)
+cfddem_module(comm   SOURCES src/comm/decomposition.cpp src/comm/exchange.cpp src/comm/partition.cpp
+                     DEPS cfddem_particles METIS::METIS)
 cfddem_module(dem    SOURCES src/dem/dem_solver.cpp src/dem/insertion.cpp DEPS cfddem_comm)
 cfddem_module(coupling SOURCES src/coupling/coupler.cpp DEPS cfddem_gas cfddem_dem)
 cfddem_module(io     SOURCES src/io/snapshot.cpp src/io/particle_file.cpp src/io/checkpoint.cpp DEPS cfddem_gas cfddem_dem HDF5::HDF5)
