@@ -19,7 +19,7 @@ using particles::ContactMemos;
 using particles::Id;
 
 
-DemSolver::DemSolver(const comm::Decomposition& dec, const DemParams& p) : dec_(dec), par_(p), p_(p.thermal, p.coupled) {
+DemSolver::DemSolver(comm::Decomposition& dec, const DemParams& p) : dec_(dec), par_(p), p_(p.thermal, p.coupled) {
   const Vec3 lo = dec.domain_lo(), hi = dec.domain_hi();
   for (int d = 0; d < 3; ++d) {
     wall_pos_[2 * d] = lo[d];
@@ -113,6 +113,26 @@ void DemSolver::collect_memos(bool once_when_staying, ContactMemos& m) const {
     if (touching(ws_[k])) m.e[fill[wp_[k]]++] = ContactMemo{particles::wall_partner(wf_[k]), ws_[k]};
 }
 
+void DemSolver::add_bin_work(const comm::BinGrid& g, Real alpha, std::vector<double>& work, std::vector<double>& particles) const {
+  const size_t n = p_.n_owned();
+  if (work.size() != static_cast<size_t>(g.count()) || particles.size() != work.size())
+    throw Error("DemSolver::add_bin_work: one value per bin expected");
+  std::vector<std::uint32_t> contacts(n, 0);
+  for (const Pair& q : pairs_) {
+    const Real rs = 0.5 * (p_.d[q.a] + p_.d[q.b]);
+    Real r2 = 0;
+    for (int c = 0; c < 3; ++c) r2 += (p_.x[q.b][c] - p_.x[q.a][c]) * (p_.x[q.b][c] - p_.x[q.a][c]);
+    if (r2 >= rs * rs) continue;
+    if (q.a < n) ++contacts[q.a];
+    if (q.b < n) ++contacts[q.b];
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const Int b = g.index_of(p_.x[i]);
+    particles[b] += 1;
+    work[b] += 1 + alpha * contacts[i];
+  }
+}
+
 void DemSolver::check_domain() {
   // Particles past an open face are removed; a particle past a wall (or not finite) stops the run.
   const size_t n = p_.n_owned();
@@ -162,6 +182,9 @@ void DemSolver::rebuild() {
   // Re-sort first and renumber the lists to match, so the contact history is collected in the new order
   // and never copied to be re-sorted. The lists, the history and the search's arrays keep their memory from
   // one rebuild to the next: a rebuild allocates nothing once the run has settled to its size.
+  // A repartition staged since the last rebuild takes effect now: the history is collected and the
+  // particles migrate under the new map.
+  dec_.apply_staged();
   const size_t n = p_.n_owned();
   const std::vector<std::uint32_t> order = spatial_order();
   if (!order.empty()) {

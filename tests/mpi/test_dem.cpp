@@ -347,6 +347,92 @@ TEST(Dem, SameRunOnAllRanksAndOnOneAgreesToRoundOff) {
   }
 }
 
+namespace {
+
+// The rain of rain() on a partition of bins (the grid's 12 x 2 x 6 cells) instead of the rank boxes: each
+// bin to the rank `scatter(bin, seed)` gives, parts as torn as a partition can be (no two neighbouring
+// bins need share a rank). With restage > 0 a new map (the next seed) is staged every restage steps and
+// taken at the DEM's next rebuild.
+std::map<particles::Id, test::PState> rain_on_bins(MPI_Comm comm, int steps, int restage, dem::DemStats* stats,
+                                                   long long* maps = nullptr) {
+  const auto par = rain_params();
+  auto W = test::make_dem(comm, {0.06, 0.012, 0.03}, {12, 2, 6}, par);
+  int size = 1;
+  MPI_Comm_size(comm, &size);
+  comm::BinGrid g;
+  g.size = {0.06, 0.012, 0.03};
+  g.n = {12, 2, 6};
+  auto map = [&](int seed) {
+    std::vector<int> owner(g.count());
+    for (Int b = 0; b < g.count(); ++b) owner[b] = static_cast<int>((b * 7 + seed * 3 + b / 5) % size);
+    return owner;
+  };
+  W.dec->use_bins(g, map(0));
+  auto& dem = *W.dem;
+  dem::Species sp;
+  sp.diameters = {0.0018, 0.002, 0.0024};
+  sp.fractions = {0.3, 0.4, 0.3};
+  sp.density = kRho;
+  sp.velocity = {0.3, 0, -0.2};
+  dem::insert_random(*W.dec, dem.particles(), sp, {0, 0, 0.001}, {0.06, 0.012, 0.02}, 400, 42, 0, "test");
+  dem.setup();
+  const double dt = dem.collision_time() / 20;
+  long long staged = 0;
+  for (int s = 0; s < steps; ++s) {
+    if (restage > 0 && s > 0 && s % restage == 0) {
+      W.dec->stage_bins(g, map(static_cast<int>(++staged)));
+    }
+    dem.step(dt);
+  }
+  if (stats) *stats = dem.stats();
+  if (maps) *maps = staged;
+  return test::gather_all(dem, comm);
+}
+
+}  // namespace
+
+// The same rain on torn partitions of bins, fixed or changed every 500 steps (each change taken at the next
+// rebuild, with the contact histories migrating): bitwise the run on one rank's box, so counts, mass,
+// momentum and energy are those of the run that never repartitions.
+TEST(Dem, RainOnAPartitionOfBinsAgreesBitwiseWithOneRank) {
+  const int steps = 8000;
+  dem::DemStats s1, sf, sr;
+  std::map<particles::Id, test::PState> one;
+  if (test::rank_of(PETSC_COMM_WORLD) == 0) one = rain(PETSC_COMM_SELF, steps, &s1);
+  long long maps = 0;
+  const auto fixed = rain_on_bins(PETSC_COMM_WORLD, steps, 0, &sf);
+  const auto moving = rain_on_bins(PETSC_COMM_WORLD, steps, 500, &sr, &maps);
+  EXPECT_EQ(maps, 15);
+  int size = 1;
+  MPI_Comm_size(PETSC_COMM_WORLD, &size);
+  if (size > 1) {
+    EXPECT_GT(sr.migrated, sf.migrated) << "the repartitions moved no particle";
+  }
+  if (test::rank_of(PETSC_COMM_WORLD) == 0) {
+    ASSERT_EQ(one.size(), 400u);
+    for (const auto* run : {&fixed, &moving}) {
+      ASSERT_EQ(run->size(), 400u);
+      double dx = 0, dv = 0, dw = 0;
+      for (auto& [id, a] : *run) {
+        const auto& b = one.at(id);
+        for (int c = 0; c < 3; ++c) {
+          dx = std::max(dx, std::abs(a.x[c] - b.x[c]));
+          dv = std::max(dv, std::abs(a.v[c] - b.v[c]));
+          dw = std::max(dw, std::abs(a.w[c] - b.w[c]));
+        }
+      }
+      EXPECT_EQ(dx, 0.0) << (run == &fixed ? "fixed" : "repartitioned") << " partition";
+      EXPECT_EQ(dv, 0.0);
+      EXPECT_EQ(dw, 0.0);
+    }
+    EXPECT_EQ(sf.contacts, s1.contacts);
+    EXPECT_EQ(sr.contacts, s1.contacts);
+    EXPECT_EQ(sr.rebuilds, s1.rebuilds);  // a staged map costs no rebuild of its own
+    std::printf("  bins: %lld maps, %lld / %lld particles sent (fixed / repartitioned), %lld rebuilds, %lld contacts\n",
+                maps, sf.migrated, sr.migrated, sr.rebuilds, sr.contacts);
+  }
+}
+
 // About 10,000 glass spheres of 2 mm inserted at random into the paper's pseudo-2-D box (0.21 m x 0.015 m)
 // settle under gravity: the kinetic energy decays to rest, none is lost and the largest overlap stays
 // below 1 % of d. Registered as its own ctest at 2 ranks (it takes tens of seconds).

@@ -1,12 +1,13 @@
-// Which rank owns a point, and which ranks' domains come near it. Today the domains are the DMDA's rank
-// boxes (given as the cut planes of each direction); a particle-weighted partition will replace this class
-// and nothing else. Not collective: every rank holds the same description.
+// Which rank owns a point, and which ranks' domains come near it. The domains are either the DMDA's rank
+// boxes (given as the cut planes of each direction) or a partition of bins (comm/partition.hpp: METIS on
+// the particle work), each bin a rank's. Not collective: every rank holds the same description.
 #pragma once
 #include <mpi.h>
 
 #include <array>
 #include <vector>
 
+#include "cfddem/comm/partition.hpp"
 #include "cfddem/core/types.hpp"
 
 namespace cfddem::comm {
@@ -22,9 +23,19 @@ class Decomposition {
   int owner_of(const Vec3& x) const;
   // Ranks other than this one whose box comes within distance r (per direction) of x. Appends to out.
   void ranks_near(const Vec3& x, Real r, std::vector<int>& out) const;
-  // The lower and upper corners of a rank's box; the domain is box of all.
+  // The lower and upper corners of a rank's box (with bins: the box around its bins); the domain is box of all.
   Vec3 lo(int rank) const;
   Vec3 hi(int rank) const;
+  // From now on a point belongs to the rank of its bin: owner[b] for bin b of `bins` (every rank must give
+  // the same map; bins over the whole domain). The particles then migrate at the caller's next migration.
+  void use_bins(const BinGrid& bins, std::vector<int> owner);
+  // The same, at the DEM's next rebuild (DemSolver calls apply_staged() there), so that a repartition costs
+  // no rebuild of its own and leaves the run's rebuilds, and with them its answers, as they were.
+  void stage_bins(const BinGrid& bins, std::vector<int> owner);
+  bool apply_staged();  // true when a staged map took effect
+  bool by_bins() const { return !owner_.empty(); }
+  const BinGrid& bins() const { return bins_; }
+  const std::vector<int>& bin_owner() const { return owner_; }
   Vec3 domain_lo() const { return {cuts_[0].front(), cuts_[1].front(), cuts_[2].front()}; }
   Vec3 domain_hi() const { return {cuts_[0].back(), cuts_[1].back(), cuts_[2].back()}; }
   // Smallest box edge over all ranks and directions (the halo must not be wider).
@@ -36,7 +47,16 @@ class Decomposition {
   std::array<std::vector<Real>, 3> cuts_;
   std::array<int, 3> procs_{};
   std::array<int, 3> my_{};  // this rank's box index per direction
-  Vec3 my_lo_{}, my_hi_{};   // this rank's box
+  Vec3 my_lo_{}, my_hi_{};   // this rank's box (with bins: around its bins)
+  // the partition by bins (empty owner_: the boxes of cuts_)
+  BinGrid bins_;
+  std::vector<int> owner_;
+  BinGrid staged_bins_;
+  std::vector<int> staged_;
+  // ranks_near's fast answer: bins whose neighbourhood of reach_ cells all belongs to this rank
+  mutable Real reach_ = -1;
+  mutable std::vector<char> inner_;
+  void update_inner(Real r) const;
 };
 
 }  // namespace cfddem::comm

@@ -51,7 +51,8 @@ struct DemStats {  // global (reduced over ranks)
 
 class DemSolver {
  public:
-  DemSolver(const comm::Decomposition& dec, const DemParams& p);
+  // dec: the ranks' domains; a map staged on it (Decomposition::stage_bins) takes effect at the next rebuild.
+  DemSolver(comm::Decomposition& dec, const DemParams& p);
 
   particles::ParticleStore& particles() { return p_; }
   const particles::ParticleStore& particles() const { return p_; }
@@ -89,6 +90,10 @@ class DemSolver {
   }
   // Restores contact history (from a checkpoint) before setup(): memos of the owned particles in order.
   void set_memos(particles::ContactMemos m) { memos_ = std::move(m); }
+  // Adds this rank's owned particles to per-bin sums: particles[b] += 1 and work[b] += 1 + alpha c for each
+  // particle in bin b, c its contacts (overlapping partners, owned or ghost) now (the work model of
+  // docs/parallel.md). The arrays hold one value per bin of g.
+  void add_bin_work(const comm::BinGrid& g, Real alpha, std::vector<double>& work, std::vector<double>& particles) const;
   long long rebuilds() const { return rebuilds_; }
   Real skin() const { return skin_; }
   size_t bytes() const;  // memory held by the particle arrays and lists on this rank
@@ -118,7 +123,7 @@ class DemSolver {
     return (f % 2 == 0) ? p_.x[i][d] - wall_pos_[f] : wall_pos_[f] - p_.x[i][d];
   }
 
-  const comm::Decomposition& dec_;
+  comm::Decomposition& dec_;
   DemParams par_;
   particles::ParticleStore p_;
   comm::HaloPlan halo_;
