@@ -149,7 +149,7 @@ if not finished:
     if p.returncode != 0 or not restarted:
         sys.exit(f"the last restart failed ({p.returncode}):\n{out}")
 series_ok("killed")
-for fn in ("monitors.csv", "profile_T_z.csv", "bubbles.csv", "fields.xdmf", "particles.xdmf"):
+for fn in ("monitors.csv", "profile_T_z.csv", "bubbles.csv", "balance.csv", "fields.xdmf", "particles.xdmf"):
     if open(f"uninterrupted/{fn}", "rb").read() != open(f"killed/{fn}", "rb").read():
         sys.exit(f"killed/{fn} differs from the uninterrupted run's")
 snaps = [os.path.basename(s.path) for s in co.snapshots("uninterrupted")]

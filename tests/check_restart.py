@@ -100,7 +100,7 @@ def series_ok(out):
     """Rows in time order, none twice; the XDMF files name only files that exist."""
     for fn in glob.glob(os.path.join(out, "*.csv")):
         t = [float(l.split(",")[0]) for l in open(fn).read().splitlines()[1:]]
-        if fn.endswith("monitors.csv") or fn.endswith("bubbles.csv"):
+        if fn.endswith("monitors.csv") or fn.endswith("bubbles.csv") or fn.endswith("balance.csv"):
             if any(b <= a for a, b in zip(t, t[1:])):
                 sys.exit(f"{fn}: times not strictly increasing (a row repeated or out of order)")
     for x in ("fields.xdmf", "particles.xdmf"):
@@ -126,7 +126,7 @@ def main():
     if "in 100 steps" not in log:
         sys.exit("the continued run did not take the 100 steps from 0.01 to 0.02 s:\n" + log)
     series_ok(stop_dir)
-    for fn in ("monitors.csv", "profile_T_z.csv", "bubbles.csv", "fields.xdmf", "particles.xdmf"):
+    for fn in ("monitors.csv", "profile_T_z.csv", "bubbles.csv", "balance.csv", "fields.xdmf", "particles.xdmf"):
         if open(os.path.join(full_dir, fn), "rb").read() != open(os.path.join(stop_dir, fn), "rb").read():
             sys.exit(f"{stop_dir}/{fn} differs from the uninterrupted run's")
     snaps = [os.path.basename(s.path) for s in co.snapshots(full_dir)]
@@ -144,7 +144,7 @@ def main():
     extra = len(re.findall(r"checkpoint at t = .* \(output\.checkpoint_wall_seconds\)", log))
     if extra == 0:
         sys.exit("no checkpoint on the wall clock was written:\n" + log)
-    for fn in ("monitors.csv", "bubbles.csv"):
+    for fn in ("monitors.csv", "bubbles.csv", "balance.csv"):
         if open(os.path.join(full_dir, fn), "rb").read() != open(os.path.join(wall_dir, fn), "rb").read():
             sys.exit(f"{wall_dir}/{fn}: checkpoints on the wall clock changed the run")
     compare(f"{full_dir}/checkpoint.h5", f"{wall_dir}/checkpoint.h5", 0, skip=("run/case.resolved", "run/case.file"))

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstddef>
+#include <filesystem>
 #include <iterator>
 
 #include "cfddem/core/log.hpp"
@@ -192,8 +193,27 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
     if (restart) {
       // The checkpoint's particles are the run's particles: neither the groups nor particles.file again.
       // On the rank split that wrote them each rank takes its own rows back, in its own order.
+      // A run on a partition of bins (balance.method: metis) resumes on the checkpoint's map.
+      const bool saved_bins = saved.has("dem.bin_owner");
       same_split = saved.has("dem.rank_rows") && saved.array("dem.rank_rows").size() == static_cast<size_t>(size) &&
-                   saved.has("dem.cuts") && saved.array("dem.cuts") == flat_cuts(*grid_);
+                   saved.has("dem.cuts") && saved.array("dem.cuts") == flat_cuts(*grid_) &&
+                   saved_bins == (cfg_.balance.method == config::BalanceMethod::Metis);
+      if (same_split && saved_bins) {
+        const auto& a = saved.array("dem.bin_owner", static_cast<size_t>(grid_->global_cells()));
+        std::vector<int> owner(a.size());
+        for (size_t b = 0; b < a.size(); ++b) {
+          if (!(a[b] >= 0 && a[b] < size)) throw InputError(format("--restart '%s': /run/dem.bin_owner names rank %g of %d",
+                                                                    opt_.restart.c_str(), a[b], size));
+          owner[b] = static_cast<int>(a[b]);
+        }
+        dec_->use_bins(cell_bins(*grid_), std::move(owner));
+        if (saved.has("dem.bin_owner_staged")) {  // a repartition the stopped run had made but not yet taken
+          const auto& z = saved.array("dem.bin_owner_staged", a.size());
+          std::vector<int> staged(z.size());
+          for (size_t b = 0; b < z.size(); ++b) staged[b] = std::clamp(static_cast<int>(z[b]), 0, size - 1);
+          dec_->stage_bins(cell_bins(*grid_), std::move(staged));
+        }
+      }
       std::vector<long long> rows;
       if (same_split)
         for (double r : saved.array("dem.rank_rows")) rows.push_back(static_cast<long long>(r));
@@ -255,6 +275,12 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
     if (dem_dt_ > tc / 10 * (1 + 1e-9))  // dt_fraction 0.1 itself is fine
       log0(comm, format("warning: particles.dt = %.3e s exceeds t_c/10 = %.3e s; restitution will be inaccurate\n", dem_dt_, tc / 10));
   }
+  if (dem_ && !cfg_.particles.frozen) {
+    const std::string csv = opt_.write_output ? cfg_.output.directory + "/balance.csv" : "";
+    if (opt_.write_output) std::filesystem::create_directories(cfg_.output.directory);
+    balancer_ = std::make_unique<Balancer>(comm, cfg_, *grid_, *dec_, *dem_, csv, restart ? &saved : nullptr);
+    if (!same_split) balancer_->initial_partition();  // metis: the particles' own partition, at once
+  }
   if (opt_.write_output) {
     const RunState* resume = restart ? &saved : nullptr;
     snap_ = std::make_unique<io::SnapshotWriter>(*gas_, cfg_.output.directory, dem_.get());
@@ -283,7 +309,11 @@ RunState Simulation::state() const {
     CFD_MPI(MPI_Allgather(&mine, 1, MPI_LONG_LONG, rows.data(), 1, MPI_LONG_LONG, comm_));
     s.put("dem.rank_rows", std::vector<double>(rows.begin(), rows.end()));
     s.put("dem.cuts", flat_cuts(*grid_));
+    if (dec_->by_bins()) s.put("dem.bin_owner", std::vector<double>(dec_->bin_owner().begin(), dec_->bin_owner().end()));
+    if (dec_->has_staged())
+      s.put("dem.bin_owner_staged", std::vector<double>(dec_->staged_owner().begin(), dec_->staged_owner().end()));
   }
+  if (balancer_) balancer_->save(s);
   if (coupler_) coupler_->save(s);
   if (snap_) snap_->save(s);
   if (mon_) mon_->save(s);
@@ -361,6 +391,7 @@ RunSummary Simulation::run(Real t_stop) {
   constexpr Phase kReported[] = {Phase::Deposit, Phase::Gas, Phase::Exchange, Phase::DEM, Phase::Halo, Phase::Rebuild};
   double phase0[std::size(kReported)];
   for (size_t k = 0; k < std::size(kReported); ++k) phase0[k] = profile::seconds(kReported[k]);
+  const double forces0 = profile::seconds(Phase::DemForces);
   const long long rebuilds0 = dem_ ? dem_->rebuilds() : 0;
   RunSummary sum;
   int size = 1;
@@ -460,6 +491,7 @@ RunSummary Simulation::run(Real t_stop) {
     }
     sum.dem_steps += nsub;
     t_ += dt;
+    if (balancer_) balancer_->maybe_check(t_);
     ++step_;
     ++sum.steps;
     sum.ksp_its += info.ksp_its;
@@ -533,7 +565,21 @@ RunSummary Simulation::run(Real t_stop) {
   for (size_t k = 0; k < std::size(kReported); ++k) *phase_sum[k] = profile::seconds(kReported[k]) - phase0[k];
   if (dem_) sum.rebuilds = dem_->rebuilds() - rebuilds0;
   static_assert(offsetof(RunSummary, rebuild_seconds) - offsetof(RunSummary, deposit_seconds) == 5 * sizeof(double));
-  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &sum.deposit_seconds, 6, MPI_DOUBLE, MPI_MAX, comm_));
+  // each phase's largest time over the ranks against its mean: the load balance (the DEM's force loop on
+  // its own, the rest of the DEM being waits and rebuilds)
+  double mine[7] = {sum.deposit_seconds, sum.gas_seconds, sum.exchange_seconds, sum.dem_seconds, 0, sum.halo_seconds,
+                    sum.rebuild_seconds};
+  mine[4] = profile::seconds(Phase::DemForces) - forces0;
+  double top[7], total[7];
+  CFD_MPI(MPI_Allreduce(mine, top, 7, MPI_DOUBLE, MPI_MAX, comm_));
+  CFD_MPI(MPI_Allreduce(mine, total, 7, MPI_DOUBLE, MPI_SUM, comm_));
+  sum.deposit_seconds = top[0];
+  sum.gas_seconds = top[1];
+  sum.exchange_seconds = top[2];
+  sum.dem_seconds = top[3];
+  sum.halo_seconds = top[5];
+  sum.rebuild_seconds = top[6];
+  auto ratio = [&](int k) { return total[k] > 0 ? top[k] / (total[k] / size) : 1.0; };
   if (opt_.progress) {
     if (gas_model)
       log0(comm_, format("done: t = %.6e s in %d steps, %.2f s wall (%.3e s per cell-step); max mass residual %.2e\n",
@@ -548,6 +594,12 @@ RunSummary Simulation::run(Real t_stop) {
                          "DEM %.2f s (%lld sub-steps; halo updates %.2f s, %lld rebuilds with migration %.2f s)\n",
                          sum.deposit_seconds, sum.gas_seconds, sum.exchange_seconds, sum.dem_seconds, sum.dem_steps,
                          sum.halo_seconds, sum.rebuilds, sum.rebuild_seconds));
+    if (size > 1)
+      log0(comm_, format("  balance over ranks (largest / mean): deposit %.2f, gas %.2f, exchange %.2f, DEM %.2f "
+                         "(contact loop %.2f, halo updates %.2f, rebuilds %.2f)%s\n", ratio(0), ratio(1), ratio(2), ratio(3),
+                         ratio(4), ratio(5), ratio(6),
+                         balancer_ && balancer_->repartitions() > 0
+                             ? format("; %lld repartitions", balancer_->repartitions()).c_str() : ""));
     if (!limits.steps.empty()) log0(comm_, "  " + limits.summary() + "\n");
     if (snap_) log0(comm_, "  results: " + cfg_.output.directory + "/fields.xdmf (open in ParaView), " +
                                cfg_.output.directory + "/monitors.csv\n");

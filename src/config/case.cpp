@@ -284,6 +284,18 @@ void declare(Section& s, CaseConfig& cfg) {
   cp.real("kernel_width", cfg.coupling.kernel_width).def(1).gt(0).le(1)
       .help("half-width of the hat kernel that maps particles to the grid, as a fraction of the cell size (1: cloud-in-cell)");
 
+  Section& bal = s.section("balance", "how the particles are shared between the ranks, and balance.csv (docs/parallel.md)");
+  bal.choice("method", cfg.balance.method, {{"boxes", BalanceMethod::Boxes}, {"metis", BalanceMethod::Metis}})
+      .def(BalanceMethod::Boxes)
+      .help("boxes: a particle belongs to the rank of the gas grid's box that holds it; metis: the gas cells are "
+            "partitioned by particle work (METIS) and repartitioned as it changes (cases without gas only, so far)");
+  bal.real("interval", cfg.balance.interval).def(0.005).ge(0).unit("s")
+      .help("simulated time between balance checks (a row of balance.csv each); 0: none (metis: the first partition only)");
+  bal.real("threshold", cfg.balance.threshold).def(1.1).gt(1)
+      .help("metis: repartition when the busiest rank's particle work exceeds this times the mean");
+  bal.real("contact_weight", cfg.balance.contact_weight).def(0.1).ge(0)
+      .help("the work of a particle's contact against that of the particle itself (measured 0.1 in coupled bubble cases, 0.14 without gas)");
+
   s.string_map("petsc", cfg.petsc, "PETSc options (without the leading '-'), e.g. ksp_monitor: \"\"; the command line wins");
 
   s.check([&cfg](const Checker& c) {
@@ -315,6 +327,11 @@ void declare(Section& s, CaseConfig& cfg) {
       cfg.coupling.heat = HeatTransfer::None;
       cfg.coupling.pressure_force = false;
     }
+    if (cfg.balance.method == BalanceMethod::Metis && cfg.gas.model != GasModel::None)
+      c.fail("balance", "balance.method: metis runs only without gas (gas.model: none) so far: the coupling still needs "
+                        "each particle on the rank of the gas cells around it; use balance.method: boxes (docs/parallel.md)");
+    if (cfg.balance.method == BalanceMethod::Metis && !cfg.particles.any())
+      c.fail("balance", "balance.method: metis needs particles");
     if (cfg.gas.model == GasModel::Incompressible && cfg.gas.heat_source != 0)
       c.fail("gas", "gas.heat_source needs the compressible model (an incompressible gas cannot expand)");
     if (cfg.output.bubbles.interval > 0 && !cfg.gas.energy)
@@ -373,7 +390,7 @@ std::string resolved_text(CaseConfig cfg) {
 
 const std::vector<std::string> kRestartMayChange = {"title", "time.end", "grid.ranks", "solver.pressure_rtol",
                                                     "solver.pressure_atol", "solver.mass_tol", "solver.max_outer",
-                                                    "output.", "petsc"};
+                                                    "output.", "balance.", "petsc"};
 
 namespace {
 // Every scalar of a YAML tree by its key path (a.b, a.list[2].c); an empty map or list is a value itself.

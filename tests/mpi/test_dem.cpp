@@ -568,3 +568,122 @@ output: {directory: out/dem_without_gas_%s}
     }
   }
 }
+
+namespace {
+
+// A pile of 300 spheres poured into a tall box without gas (the scene above), its particles on the boxes of
+// a 1 x 1 x P split of the grid or on a METIS partition of its cells, checked every 0.01 s.
+config::CaseConfig pile(const std::string& method, const std::string& dir, Real end = 0.3) {
+  return test::make_case(format(R"(
+domain: {size: [0.06, 0.03, 0.12]}
+grid: {cells: [6, 3, 12], ranks: [1, 1, 0]}
+gas: {model: none}
+boundaries:
+  z_max: {type: outlet}
+time: {end: %g, dt: 1.0e-3}
+particles:
+  groups:
+    - {diameter: 0.003, density: 2500, insert: random, count: 300, seed: 5, velocity: [0.2, 0, -0.5],
+       region: {min: [0, 0, 0.005], max: [0.06, 0.03, 0.06]}}
+  contact: {k_n: 5000, e_n: 0.9, beta_0: 0.33, mu_f: 0.3}
+balance: {method: %s, interval: 0.01, threshold: 1.05}
+output: {directory: %s, interval: 0.15}
+)", end, method.c_str(), dir.c_str()));
+}
+
+// balance.csv's max_over_mean_work column and its repartitioned column (rank 0; empty elsewhere).
+std::vector<std::pair<double, int>> balance_rows(const std::string& dir) {
+  std::vector<std::pair<double, int>> rows;
+  if (test::rank_of(PETSC_COMM_WORLD) != 0) return rows;
+  std::FILE* f = std::fopen((dir + "/balance.csv").c_str(), "r");
+  if (!f) return rows;
+  char line[512];
+  EXPECT_TRUE(std::fgets(line, sizeof line, f));
+  EXPECT_EQ(std::string(line),
+            "time_s,ranks,max_over_mean_particles,max_over_mean_work,repartitioned,predicted_max_over_mean_work\n");
+  double t, mp, mw;
+  int ranks, rep;
+  while (std::fgets(line, sizeof line, f))
+    if (std::sscanf(line, "%lf,%d,%lf,%lf,%d", &t, &ranks, &mp, &mw, &rep) == 5) rows.emplace_back(mw, rep);
+  std::fclose(f);
+  return rows;
+}
+
+}  // namespace
+
+// The pile on its METIS partition (repartitioned whenever the work is 5 % out of balance) against the same
+// pile on the rank boxes: bitwise the same particles (a new map is taken at a rebuild the run makes anyway),
+// and the busiest rank's work closer to the mean.
+TEST(Dem, MetisPartitionKeepsTheAnswersAndBalancesTheWork) {
+  std::map<particles::Id, test::PState> st[2];
+  const char* methods[2] = {"boxes", "metis"};
+  long long reparts = 0;
+  for (int k = 0; k < 2; ++k) {
+    app::Simulation sim(PETSC_COMM_WORLD, pile(methods[k], std::string("out/pile_") + methods[k]),
+                        app::RunOptions{true, false, ""});
+    sim.run();
+    st[k] = test::gather_all(*sim.dem(), PETSC_COMM_WORLD);
+  }
+  const auto boxes = balance_rows("out/pile_boxes"), metis = balance_rows("out/pile_metis");
+  if (test::rank_of(PETSC_COMM_WORLD) == 0) {
+    ASSERT_EQ(st[0].size(), 300u);
+    for (auto& [id, a] : st[0])
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_EQ(a.x[c], st[1].at(id).x[c]) << "particle " << id;
+        ASSERT_EQ(a.v[c], st[1].at(id).v[c]) << "particle " << id;
+        ASSERT_EQ(a.w[c], st[1].at(id).w[c]) << "particle " << id;
+      }
+    ASSERT_EQ(boxes.size(), 31u);  // at the first step, then every 0.01 s
+    ASSERT_EQ(metis.size(), 31u);
+    int size = 1;
+    MPI_Comm_size(PETSC_COMM_WORLD, &size);
+    double worst_boxes = 0, worst_metis = 0, mean_boxes = 0, mean_metis = 0;
+    for (size_t r = 1; r < boxes.size(); ++r) {  // after the first partition
+      worst_boxes = std::max(worst_boxes, boxes[r].first);
+      worst_metis = std::max(worst_metis, metis[r].first);
+      mean_boxes += boxes[r].first / (boxes.size() - 1);
+      mean_metis += metis[r].first / (metis.size() - 1);
+      reparts += metis[r].second;
+      EXPECT_EQ(boxes[r].second, 0);
+    }
+    std::printf("  pile, max/mean work over the checks: boxes mean %.3f worst %.3f, metis mean %.3f worst %.3f, "
+                "%lld repartitions\n", mean_boxes, worst_boxes, mean_metis, worst_metis, reparts);
+    if (size == 1) {
+      EXPECT_EQ(worst_metis, 1.0);
+      EXPECT_EQ(reparts, 0);
+    } else {
+XX
+      EXPECT_GT(mean_boxes, 1.5);
+      EXPECT_LT(mean_metis, 1.15);
+      EXPECT_GT(reparts, 0);
+    }
+  }
+}
+
+// Stopped half way and continued from its checkpoint, the METIS run resumes on the checkpoint's partition:
+// bitwise the run that never stopped, and the same balance.csv.
+TEST(Dem, MetisPartitionRunRestartsBitwise) {
+  std::map<particles::Id, test::PState> full, resumed;
+  {
+    app::Simulation sim(PETSC_COMM_WORLD, pile("metis", "out/pile_full"), app::RunOptions{true, false, ""});
+    sim.run();
+    full = test::gather_all(*sim.dem(), PETSC_COMM_WORLD);
+  }
+  {
+    app::Simulation sim(PETSC_COMM_WORLD, pile("metis", "out/pile_resumed", 0.15), app::RunOptions{true, false, ""});
+    sim.run();
+  }
+  {
+    app::Simulation sim(PETSC_COMM_WORLD, pile("metis", "out/pile_resumed"),
+                        app::RunOptions{true, false, "out/pile_resumed/checkpoint.h5"});
+    sim.run();
+    resumed = test::gather_all(*sim.dem(), PETSC_COMM_WORLD);
+  }
+  if (test::rank_of(PETSC_COMM_WORLD) == 0) {
+    ASSERT_EQ(full.size(), 300u);
+    for (auto& [id, a] : full)
+      for (int c = 0; c < 3; ++c) ASSERT_EQ(a.x[c], resumed.at(id).x[c]) << "particle " << id;
+    const auto a = balance_rows("out/pile_full"), b = balance_rows("out/pile_resumed");
+    EXPECT_EQ(a, b);
+  }
+}

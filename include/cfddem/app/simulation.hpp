@@ -1,5 +1,6 @@
 // Simulation: owns the parts of a run (grid, gas, output, monitors) and runs the time loop.
 #pragma once
+#include "cfddem/app/balance.hpp"
 #include <memory>
 
 #include <string>
@@ -71,6 +72,7 @@ class Simulation {
   std::unique_ptr<io::SnapshotWriter> snap_;
   std::unique_ptr<diag::Monitors> mon_;
   std::unique_ptr<diag::BubbleMonitor> bubbles_;
+  std::unique_ptr<Balancer> balancer_;  // moving particles: balance checks (and the metis partition)
   void record_bubbles(Real dt);  // collective
   Real t_ = 0;
   Int step_ = 0;

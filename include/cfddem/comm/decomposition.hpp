@@ -33,6 +33,8 @@ class Decomposition {
   // no rebuild of its own and leaves the run's rebuilds, and with them its answers, as they were.
   void stage_bins(const BinGrid& bins, std::vector<int> owner);
   bool apply_staged();  // true when a staged map took effect
+  bool has_staged() const { return !staged_.empty(); }
+  const std::vector<int>& staged_owner() const { return staged_; }
   bool by_bins() const { return !owner_.empty(); }
   const BinGrid& bins() const { return bins_; }
   const std::vector<int>& bin_owner() const { return owner_; }

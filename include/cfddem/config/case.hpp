@@ -205,6 +205,14 @@ struct CouplingConfig {  // gas-particle coupling (used when there are particles
   HeatTransfer heat = HeatTransfer::Gunn;  // used when gas.energy is on
   Real kernel_width = 1;                  // hat kernel half-width over the cell size, (0, 1]
 };
+// The particles' partition over the ranks (docs/parallel.md).
+enum class BalanceMethod { Boxes, Metis };
+struct BalanceConfig {
+  BalanceMethod method = BalanceMethod::Boxes;  // boxes: the gas grid's rank boxes; metis: bins by work
+  Real interval = 0.005;       // simulated time between balance checks (rows of balance.csv) [s]; 0: none
+  Real threshold = 1.1;        // metis: repartition when the largest rank's work exceeds this times the mean [-]
+  Real contact_weight = 0.1;   // the work of a contact against that of a particle [-]
+};
 struct CaseConfig {
   std::string file;  // where it came from
   std::string title;
@@ -220,6 +228,7 @@ struct CaseConfig {
   OutputConfig output;
   ParticlesConfig particles;
   CouplingConfig coupling;
+  BalanceConfig balance;
   std::vector<std::pair<std::string, std::string>> petsc;
 };
 
