@@ -652,7 +652,8 @@ TEST(Dem, MetisPartitionKeepsTheAnswersAndBalancesTheWork) {
       EXPECT_EQ(worst_metis, 1.0);
       EXPECT_EQ(reparts, 0);
     } else {
-XX
+      // the pile settles into the lowest ranks' boxes: the mean over the checks measured 2.0, 3.0, 3.9 at 2, 3, 4
+      // ranks against 1.035, 1.074, 1.106 on the METIS partition (each new one 1.01-1.02 when made)
       EXPECT_GT(mean_boxes, 1.5);
       EXPECT_LT(mean_metis, 1.15);
       EXPECT_GT(reparts, 0);
