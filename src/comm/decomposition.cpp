@@ -134,6 +134,7 @@ void Decomposition::use_bins(const BinGrid& bins, std::vector<int> owner) {
   owner_ = std::move(owner);
   std::tie(my_lo_, my_hi_) = bins_box(bins_, owner_, rank_);
   reach_ = -1;
+  ++epoch_;
 }
 
 void Decomposition::stage_bins(const BinGrid& bins, std::vector<int> owner) {

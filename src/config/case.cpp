@@ -288,7 +288,7 @@ void declare(Section& s, CaseConfig& cfg) {
   bal.choice("method", cfg.balance.method, {{"boxes", BalanceMethod::Boxes}, {"metis", BalanceMethod::Metis}})
       .def(BalanceMethod::Boxes)
       .help("boxes: a particle belongs to the rank of the gas grid's box that holds it; metis: the gas cells are "
-            "partitioned by particle work (METIS) and repartitioned as it changes (cases without gas only, so far)");
+            "partitioned by particle work (METIS) and repartitioned as it changes; the gas stays on the boxes");
   bal.real("interval", cfg.balance.interval).def(0.005).ge(0).unit("s")
       .help("simulated time between balance checks (a row of balance.csv each); 0: none (metis: the first partition only)");
   bal.real("threshold", cfg.balance.threshold).def(1.1).gt(1)
@@ -327,9 +327,6 @@ void declare(Section& s, CaseConfig& cfg) {
       cfg.coupling.heat = HeatTransfer::None;
       cfg.coupling.pressure_force = false;
     }
-    if (cfg.balance.method == BalanceMethod::Metis && cfg.gas.model != GasModel::None)
-      c.fail("balance", "balance.method: metis runs only without gas (gas.model: none) so far: the coupling still needs "
-                        "each particle on the rank of the gas cells around it; use balance.method: boxes (docs/parallel.md)");
     if (cfg.balance.method == BalanceMethod::Metis && !cfg.particles.any())
       c.fail("balance", "balance.method: metis needs particles");
     if (cfg.gas.model == GasModel::Incompressible && cfg.gas.heat_source != 0)

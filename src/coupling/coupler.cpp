@@ -142,6 +142,73 @@ Coupler::~Coupler() {
   DMDestroy(&fda6_);
 }
 
+Coupler::View::~View() {
+  if (window || !local) return;
+  if (read_only) {
+    const PetscScalar* q = p;
+    VecRestoreArrayRead(local, &q);
+  } else {
+    VecRestoreArray(local, &p);
+  }
+}
+
+void Coupler::update_window() {
+  const comm::Decomposition& dec = dem_.decomposition();
+  if (!dec.by_bins()) return;
+  if (win_ && win_epoch_ == dec.epoch()) return;
+  const grid::Grid& g = gas_.grid();
+  win_.reset();
+  win_ = std::make_unique<GridWindow>(g, dec.lo(dec.rank()), dec.hi(dec.rank()));
+  win_epoch_ = dec.epoch();
+  cells_ = win_->cells();
+  faces_ = win_->faces();
+}
+
+void Coupler::view_cells(View& v, grid::Field& f, std::vector<PetscScalar>& buf) {
+  const grid::Grid& g = gas_.grid();
+  if (win_) {
+    f.local_to_global(g.da());  // the owned values of the local vector are the current ones
+    buf.resize(win_->cell_count());
+    win_->fill_cells(f.g, 1, buf.data());
+    v.window = buf.data();
+    v.p = buf.data();
+    return;
+  }
+  v.local = f.l;
+  const PetscScalar* q;
+  CFD_PETSC(VecGetArrayRead(f.l, &q));
+  v.p = const_cast<PetscScalar*>(q);
+}
+
+void Coupler::view_faces(View& v, grid::Field& f, std::vector<PetscScalar>& buf) {
+  const grid::Grid& g = gas_.grid();
+  if (win_) {
+    f.local_to_global(g.fda());
+    buf.resize(win_->face_count());
+    win_->fill_faces(f.g, 1, buf.data());
+    v.window = buf.data();
+    v.p = buf.data();
+    return;
+  }
+  v.local = f.l;
+  const PetscScalar* q;
+  CFD_PETSC(VecGetArrayRead(f.l, &q));
+  v.p = const_cast<PetscScalar*>(q);
+}
+
+void Coupler::view_sums(View& v, Vec l, std::vector<PetscScalar>& buf, size_t points, int dof) {
+  if (win_) {
+    buf.assign(points * dof, 0.0);
+    v.window = buf.data();
+    v.p = buf.data();
+    return;
+  }
+  CFD_PETSC(VecSet(l, 0));
+  v.local = l;
+  v.read_only = false;
+  CFD_PETSC(VecGetArray(l, &v.p));
+}
+
 void Coupler::save(RunState& state) const {
   state.put("coupler.acc_dt", acc_dt_);
   const auto& t = totals_;
@@ -169,6 +236,18 @@ void Coupler::update_stencils() {
   if (cfg_.particles.frozen && stencils_.size() == p.n_owned()) return;
   stencils_.resize(p.n_owned());
   for (size_t i = 0; i < p.n_owned(); ++i) stencil(p.x[i], stencils_[i]);
+  if (win_) {
+    // Every stencil inside the window (a particle is never more than half the skin, less than a cell,
+    // outside its rank's cells): a check against a broken invariant, not against the user's input.
+    const Int3 &lo = win_->face_lo(), &hi = win_->face_hi();
+    for (size_t i = 0; i < p.n_owned(); ++i)
+      for (int d = 0; d < 3; ++d) {
+        const AxisWeights& c = stencils_[i].cell[d];  // its faces run from c.first to c.first + c.count
+        if (c.first < lo[d] || c.first + c.count >= hi[d])
+          throw Error(format("coupling: particle %lld at (%g, %g, %g) m outside its rank's window (rank %d)",
+                             static_cast<long long>(p.id[i]), p.x[i][0], p.x[i][1], p.x[i][2], dem_.decomposition().rank()));
+      }
+  }
 }
 
 namespace {
@@ -313,6 +392,11 @@ void Coupler::update_grad_p() {
       }
     });
   }
+  if (win_) {
+    w_gp_.resize(3 * win_->face_count());
+    win_->fill_faces(gpg_, 3, w_gp_.data());
+    return;
+  }
   CFD_PETSC(DMGlobalToLocalBegin(fda3_, gpg_, INSERT_VALUES, gpl_));
   CFD_PETSC(DMGlobalToLocalEnd(fda3_, gpg_, INSERT_VALUES, gpl_));
 }
@@ -326,10 +410,11 @@ void Coupler::reduce_cells(Vec local, Vec global) {
 void Coupler::deposit_volume() {
   const grid::Grid& g = gas_.grid();
   const auto& p = dem_.particles();
+  update_window();
   update_stencils();
-  CFD_PETSC(VecSet(cl_, 0));
   {
-    const Raw a(cl_, false);
+    View a;
+    view_sums(a, cl_, w_cells_, win_ ? win_->cell_count() : 0, 3);
     with_shape(g.cells(), [&](auto shape) {
       using S = decltype(shape);
       for (size_t i = 0; i < p.n_owned(); ++i) {
@@ -338,7 +423,12 @@ void Coupler::deposit_volume() {
       }
     });
   }
-  reduce_cells(cl_, cg_);
+  if (win_) {
+    CFD_PETSC(VecSet(cg_, 0));
+    win_->add_cells(w_cells_.data(), 3, cg_);
+  } else {
+    reduce_cells(cl_, cg_);
+  }
   const Real Vc = g.cell_volume();
   {
     DofArray a(cda_, cg_, true);
@@ -366,16 +456,18 @@ void Coupler::deposit(Real dt) {
   const bool with_gp = cfg_.coupling.pressure_force && !frozen && drag_ != DragLaw::None;
   if (with_gp) update_grad_p();
   const gas::Properties& pr = gas_.props();
-  CFD_PETSC(VecSet(cl_, 0));
-  CFD_PETSC(VecSet(fl_, 0));
   {
-    const Raw ca(cl_, false), fa(fl_, false), eps(gas_.eps().l, true), rho(gas_.rho().l, true);
-    std::optional<Raw> gpf_raw, T_raw;
-    if (with_gp) gpf_raw.emplace(gpl_, true);
-    if (gas_.energy()) T_raw.emplace(gas_.T().l, true);
-    const PetscScalar* gpf = gpf_raw ? gpf_raw->data() : nullptr;
-    const PetscScalar* T = T_raw ? T_raw->data() : nullptr;
-    const Raw U[3] = {{gas_.u(0).l, true}, {gas_.u(1).l, true}, {gas_.u(2).l, true}};
+    View ca, fa, eps, rho, T_view, U[3];
+    view_sums(ca, cl_, w_cells_, win_ ? win_->cell_count() : 0, 3);
+    view_sums(fa, fl_, w_faces_, win_ ? win_->face_count() : 0, 6);
+    view_cells(eps, gas_.eps(), w_eps_);
+    view_cells(rho, gas_.rho(), w_rho_);
+    if (gas_.energy()) view_cells(T_view, gas_.T(), w_T_);
+    for (int c = 0; c < 3; ++c) view_faces(U[c], gas_.u(c), w_u_[c]);
+    std::optional<Raw> gpf_raw;
+    if (with_gp && !win_) gpf_raw.emplace(gpl_, true);
+    const PetscScalar* gpf = !with_gp ? nullptr : win_ ? w_gp_.data() : gpf_raw->data();
+    const PetscScalar* T = gas_.energy() ? T_view.data() : nullptr;
     const Real T_uniform = gas_.uniform_T();
     // In blocks of particles, three passes each: the gas state at the particles (gathers through the
     // stencils), the closures (arithmetic only: the particles of a block overlap in the processor, where one
@@ -472,7 +564,12 @@ void Coupler::deposit(Real dt) {
   }
   const Real Vc = g.cell_volume();
   if (heat_) {
-    reduce_cells(cl_, cg_);
+    if (win_) {
+      CFD_PETSC(VecSet(cg_, 0));
+      win_->add_cells(w_cells_.data(), 3, cg_);
+    } else {
+      reduce_cells(cl_, cg_);
+    }
     DofArray a(cda_, cg_, true);
     grid::Array3 H(g.da(), gas_.H().l), Q(g.da(), gas_.Q().l);
     grid::for_box(g.owned(), [&](const Int3& c) {
@@ -482,8 +579,12 @@ void Coupler::deposit(Real dt) {
   }
   if (drag_ != DragLaw::None) {
     CFD_PETSC(VecSet(fg_, 0));
-    CFD_PETSC(DMLocalToGlobalBegin(fda6_, fl_, ADD_VALUES, fg_));
-    CFD_PETSC(DMLocalToGlobalEnd(fda6_, fl_, ADD_VALUES, fg_));
+    if (win_) {
+      win_->add_faces(w_faces_.data(), 6, fg_);
+    } else {
+      CFD_PETSC(DMLocalToGlobalBegin(fda6_, fl_, ADD_VALUES, fg_));
+      CFD_PETSC(DMLocalToGlobalEnd(fda6_, fl_, ADD_VALUES, fg_));
+    }
     DofArray a(fda6_, fg_, true);
     for (int c = 0; c < 3; ++c) {
       grid::Array3 K(g.fda(), gas_.K(c).l), f(g.fda(), gas_.f(c).l);
@@ -504,13 +605,14 @@ void Coupler::exchange(Real dt) {
   const bool with_gp = cfg_.coupling.pressure_force && p.coupled(), with_drag = drag_ != DragLaw::None;
   if (!with_gp && !with_drag && !heat_) return;  // nothing to exchange (the gas still sees the gas fraction)
   if (with_gp) update_grad_p();
-  std::optional<Raw> gpf_raw, T_raw;
-  if (with_gp) gpf_raw.emplace(gpl_, true);
-  if (heat_) T_raw.emplace(gas_.T().l, true);
-  const PetscScalar* gpf = gpf_raw ? gpf_raw->data() : nullptr;
-  const PetscScalar* T = T_raw ? T_raw->data() : nullptr;
-  const Raw U[3] = {{gas_.u(0).l, true}, {gas_.u(1).l, true}, {gas_.u(2).l, true}};
-  const Raw eps(gas_.eps().l, true);
+  std::optional<Raw> gpf_raw;
+  if (with_gp && !win_) gpf_raw.emplace(gpl_, true);
+  const PetscScalar* gpf = !with_gp ? nullptr : win_ ? w_gp_.data() : gpf_raw->data();
+  View T_view, U[3], eps;
+  if (heat_) view_cells(T_view, gas_.T(), w_T_);
+  const PetscScalar* T = heat_ ? T_view.data() : nullptr;
+  for (int c = 0; c < 3; ++c) view_faces(U[c], gas_.u(c), w_u_[c]);
+  view_cells(eps, gas_.eps(), w_eps_);
   double loc[7] = {0, 0, 0, 0, 0, 0, 0};
   with_shape(g.cells(), [&](auto shape) {
     using S = decltype(shape);

@@ -27,10 +27,20 @@ coupling: {drag: gidaspow, heat: gunn}
 )", cells, dt));
 }
 
+// The particles on a METIS partition of the cells (docs/parallel.md), checked every 10 flow steps of 1e-4 s
+// and repartitioned whenever the work is 1 % out of balance: the coupling then reads and deposits through
+// its window around each rank's cells.
+void on_metis(config::CaseConfig& cfg) {
+  cfg.balance.method = config::BalanceMethod::Metis;
+  cfg.balance.interval = 1e-3;
+  cfg.balance.threshold = 1.01;
+}
+
 // Volume, momentum and heat exchanged exactly in one flow step on the given cells.
-void exchanged_exactly(const char* cells) {
+void exchanged_exactly(const char* cells, bool metis = false) {
   const double dt = 1e-4;
   auto cfg = hot_box(dt, cells);
+  if (metis) on_metis(cfg);
   app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
   ASSERT_NE(sim.coupler(), nullptr);
   const grid::Grid& g = sim.gas().grid();
@@ -81,6 +91,10 @@ void exchanged_exactly(const char* cells) {
 TEST(Coupling, VolumeMomentumAndHeatAreExchangedExactly) { exchanged_exactly("6, 6, 6"); }
 TEST(Coupling, ExchangedExactlyOnAPseudo2DGrid) { exchanged_exactly("6, 1, 6"); }
 TEST(Coupling, ExchangedExactlyWithAnAxisOfTwoCells) { exchanged_exactly("2, 6, 6"); }
+TEST(Coupling, ExchangedExactlyOnAMetisPartition) {
+  exchanged_exactly("6, 6, 6", true);
+  exchanged_exactly("6, 1, 6", true);
+}
 
 namespace {
 
@@ -230,7 +244,11 @@ coupling: {drag: gidaspow, heat: gunn}
 
 // The coupled hot box (moving particles, drag, pressure force, heat) on all ranks and on rank 0 alone:
 // particle positions, velocities and temperatures and the gas temperature agree to round-off.
-TEST(Coupling, SameRunOnAllRanksAndOnOneAgreesToRoundOff) {
+namespace {
+
+// On all ranks and on rank 0 alone; metis: all ranks on the METIS partition of the cells (repartitioned every
+// 10 steps when 1 % out of balance).
+void same_on_all_ranks_and_one(bool metis) {
   const double dt = 1e-4;
   const int steps = 100;
   auto cfg = hot_box(dt);
@@ -239,11 +257,20 @@ TEST(Coupling, SameRunOnAllRanksAndOnOneAgreesToRoundOff) {
   cfg.solver.pressure_atol = 1e-20;
   std::map<particles::Id, test::PState> all, one;
   std::vector<double> T_all, T_one;
+  long long repartitions = 0;
   {
-    app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
+    auto cfg_all = cfg;
+    if (metis) on_metis(cfg_all);
+    app::Simulation sim(PETSC_COMM_WORLD, cfg_all, test::quiet());
     sim.run(steps * dt);
     all = test::gather_all(*sim.dem(), PETSC_COMM_WORLD);
     T_all = test::gather(sim.grid(), sim.gas().T());
+    repartitions = sim.balancer()->repartitions();
+  }
+  int size = 1;
+  MPI_Comm_size(PETSC_COMM_WORLD, &size);
+  if (metis && size > 1) {
+    EXPECT_GT(repartitions, 0);
   }
   if (test::rank_of(PETSC_COMM_WORLD) != 0) return;
   app::Simulation sim(PETSC_COMM_SELF, cfg, test::quiet());
@@ -263,8 +290,9 @@ TEST(Coupling, SameRunOnAllRanksAndOnOneAgreesToRoundOff) {
     moved = std::max(moved, 400 - a.T);
   }
   for (size_t c = 0; c < T_all.size(); ++c) dTg = std::max(dTg, std::abs(T_all[c] - T_one[c]));
-  std::printf("  coupled, 1 vs N ranks after %d steps: max |dx| %.1e m, |dv| %.1e m/s, |dT_p| %.1e K, |dT_g| %.1e K "
-              "(particles cooled by up to %.3f K)\n", steps, dx, dv, dTp, dTg, moved);
+  std::printf("  coupled%s, 1 vs N ranks after %d steps: max |dx| %.1e m, |dv| %.1e m/s, |dT_p| %.1e K, |dT_g| %.1e K "
+              "(particles cooled by up to %.3f K; %lld repartitions)\n", metis ? " on METIS" : "", steps, dx, dv, dTp, dTg,
+              moved, repartitions);
   EXPECT_GT(moved, 1e-3);
   // round-off: the gas sums in another order on each rank count (pressure to rtol 1e-12), which the drag
   // carries into the particles; measured 1.8e-15 m, 6.9e-13 m/s, 5.7e-14 K, 8e-13 K at most
@@ -273,6 +301,11 @@ TEST(Coupling, SameRunOnAllRanksAndOnOneAgreesToRoundOff) {
   EXPECT_LT(dTp, 6e-13);
   EXPECT_LT(dTg, 8e-12);
 }
+
+}  // namespace
+
+TEST(Coupling, SameRunOnAllRanksAndOnOneAgreesToRoundOff) { same_on_all_ranks_and_one(false); }
+TEST(Coupling, SameRunOnAMetisPartitionAndOnOneRankAgreesToRoundOff) { same_on_all_ranks_and_one(true); }
 
 // A fixed random packing of 1 mm spheres (solids fraction 0.3, the densest the random insertion makes)
 // across a column of air with free-slip sides: the pressure drop across the middle of the bed against

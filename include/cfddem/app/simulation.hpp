@@ -53,6 +53,7 @@ class Simulation {
   gas::GasSolver& gas() { return *gas_; }
   dem::DemSolver* dem() { return dem_.get(); }  // null without particles
   coupling::Coupler* coupler() { return coupler_.get(); }  // null without particles
+  const Balancer* balancer() const { return balancer_.get(); }  // null without moving particles
   const grid::Grid& grid() const { return *grid_; }
   Real time() const { return t_; }
   // What the set-up produced (grid and its split, particles, the time steps' limits), for --check.

@@ -38,6 +38,8 @@ class Decomposition {
   bool by_bins() const { return !owner_.empty(); }
   const BinGrid& bins() const { return bins_; }
   const std::vector<int>& bin_owner() const { return owner_; }
+  // Counts the changes of the ranks' domains (use_bins), for what is built on them (the coupling's windows).
+  long long epoch() const { return epoch_; }
   Vec3 domain_lo() const { return {cuts_[0].front(), cuts_[1].front(), cuts_[2].front()}; }
   Vec3 domain_hi() const { return {cuts_[0].back(), cuts_[1].back(), cuts_[2].back()}; }
   // Smallest box edge over all ranks and directions (the halo must not be wider).
@@ -46,6 +48,7 @@ class Decomposition {
  private:
   MPI_Comm comm_;
   int rank_ = 0, size_ = 1;
+  long long epoch_ = 0;
   std::array<std::vector<Real>, 3> cuts_;
   std::array<int, 3> procs_{};
   std::array<int, 3> my_{};  // this rank's box index per direction

@@ -19,11 +19,14 @@
 #pragma once
 #include <petscdmda.h>
 
+#include <memory>
+#include <optional>
 #include <vector>
 
 #include "cfddem/core/run_state.hpp"
 #include "cfddem/coupling/closures.hpp"
 #include "cfddem/coupling/kernel.hpp"
+#include "cfddem/coupling/window.hpp"
 #include "cfddem/dem/dem_solver.hpp"
 #include "cfddem/gas/gas_solver.hpp"
 
@@ -59,15 +62,10 @@ class Coupler {
   void save(RunState& state) const;
   void load(const RunState& state);
 
-  // The particle loops index the ghosted local arrays flat: (i, j, k) is at (k - k0) sz + (j - j0) sy +
-  // (i - i0), times the dof, one multiply-add rather than PETSc's pointer-to-pointer arrays (three
-  // dependent loads per value).
-  struct Layout {
-    Int3 lo{0, 0, 0};
-    std::ptrdiff_t sy = 0, sz = 0;
-    std::ptrdiff_t at(Int i, Int j, Int k) const { return (k - lo[2]) * sz + (j - lo[1]) * sy + (i - lo[0]); }
-    std::ptrdiff_t stride(int d) const { return d == 0 ? 1 : d == 1 ? sy : sz; }
-  };
+  // The particle loops index the ghosted local arrays (or the window's) flat: (i, j, k) is at
+  // (k - k0) sz + (j - j0) sy + (i - i0), times the dof, one multiply-add rather than PETSc's
+  // pointer-to-pointer arrays (three dependent loads per value).
+  using Layout = coupling::Layout;
 
  private:
   struct Stencil {
@@ -85,7 +83,31 @@ class Coupler {
   Kernel kernel_;
   DragLaw drag_;
   bool heat_;
-  Layout cells_, faces_;  // of the cell DMDAs (da, cda_) and of the face DMDAs (fda, fda6_, fda3_)
+  Layout cells_, faces_;  // of the cell DMDAs (da, cda_) and of the face DMDAs (fda, fda6_, fda3_), or the window's
+  // Particles on a partition of their own (Decomposition::by_bins): the grid points around them, its epoch
+  // (rebuilt when the partition changes), and its copies of the gas fields and of the deposits.
+  std::unique_ptr<GridWindow> win_;
+  long long win_epoch_ = -1;
+  std::vector<PetscScalar> w_eps_, w_rho_, w_T_, w_u_[3], w_gp_, w_cells_, w_faces_;
+  void update_window();  // collective: the window for the current partition (none on the rank boxes)
+  // A field's values where the particles read them: the DMDA's local vector, or the window's copy.
+  struct View {
+    std::optional<PetscScalar*> window;
+    Vec local = nullptr;
+    bool read_only = true;
+    PetscScalar* p = nullptr;
+    View() = default;
+    View(const View&) = delete;
+    View& operator=(const View&) = delete;
+    ~View();
+    PetscScalar& operator[](std::ptrdiff_t i) const { return p[i]; }
+    PetscScalar* data() const { return p; }
+  };
+  // The view of a gas field on cells (faces: on the face DMDA), filled into buf when there is a window.
+  void view_cells(View& v, grid::Field& f, std::vector<PetscScalar>& buf);
+  void view_faces(View& v, grid::Field& f, std::vector<PetscScalar>& buf);
+  // A local accumulator (dof values a point, zeroed): the DMDA's local vector l, or buf on the window.
+  void view_sums(View& v, Vec l, std::vector<PetscScalar>& buf, size_t points, int dof);
   DM cda_ = nullptr, fda6_ = nullptr;  // cell deposits (volume, H, Q) and face deposits (K, f per component)
   Vec cl_ = nullptr, cg_ = nullptr, fl_ = nullptr, fg_ = nullptr;
   DM fda3_ = nullptr;                  // face pressure gradient, 3 components (pressure_force only)
