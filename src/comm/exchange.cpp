@@ -5,6 +5,8 @@
 #include <numeric>
 #include <type_traits>
 
+#include <petscsys.h>
+
 #include "cfddem/core/error.hpp"
 #include "cfddem/core/log.hpp"
 
@@ -74,29 +76,45 @@ void start_exchange(ExchangeBuffers& b, int size) {
   for (auto& o : b.out) o.clear();
 }
 
-// Alltoall of counts, then Alltoallv of the doubles of b.out grouped by destination, into b.rcount and
-// b.rbuf (returned). b.rcount[r]: the doubles that came from rank r.
+// The doubles of b.out sent to their ranks and those for this rank received, into b.rcount and b.rbuf
+// (returned) grouped by source rank in rank order (b.rcount[r]: the doubles that came from rank r). Who
+// sends to whom is found by PETSc's sparse rendezvous (PetscCommBuildTwoSided, a non-blocking barrier
+// among the ranks that talk), then messages go point to point: nothing over all ranks but that barrier.
 const std::vector<double>& exchange_doubles(MPI_Comm comm, ExchangeBuffers& b) {
   const int size = static_cast<int>(b.out.size());
-  b.scount.assign(size, 0);
-  b.rcount.assign(size, 0);
-  b.sdisp.assign(size + 1, 0);
-  b.rdisp.assign(size + 1, 0);
+  std::vector<PetscMPIInt> to, tocount;
   for (int r = 0; r < size; ++r) {
+    if (b.out[r].empty()) continue;
     if (b.out[r].size() > static_cast<size_t>(std::numeric_limits<int>::max() / 2))
       throw Error("particle exchange: message too large");
-    b.scount[r] = static_cast<int>(b.out[r].size());
+    to.push_back(r);
+    tocount.push_back(static_cast<PetscMPIInt>(b.out[r].size()));
   }
-  CFD_MPI(MPI_Alltoall(b.scount.data(), 1, MPI_INT, b.rcount.data(), 1, MPI_INT, comm));
-  for (int r = 0; r < size; ++r) {
-    b.sdisp[r + 1] = b.sdisp[r] + b.scount[r];
-    b.rdisp[r + 1] = b.rdisp[r] + b.rcount[r];
+  PetscMPIInt nfrom = 0, *from = nullptr, *fromcount = nullptr;
+  CFD_PETSC(PetscCommBuildTwoSided(comm, 1, MPI_INT, static_cast<PetscMPIInt>(to.size()), to.data(), tocount.data(),
+                                   &nfrom, &from, &fromcount));
+  b.sources.clear();
+  for (PetscMPIInt k = 0; k < nfrom; ++k) b.sources.emplace_back(from[k], fromcount[k]);
+  CFD_PETSC(PetscFree(from));
+  CFD_PETSC(PetscFree(fromcount));
+  std::sort(b.sources.begin(), b.sources.end());  // arrivals in source-rank order, whatever order they came in
+  b.rcount.assign(size, 0);
+  size_t total = 0;
+  for (const auto& [r, c] : b.sources) {
+    b.rcount[r] = c;
+    total += static_cast<size_t>(c);
   }
-  b.sbuf.resize(b.sdisp[size]);
-  b.rbuf.resize(b.rdisp[size]);
-  for (int r = 0; r < size; ++r) std::copy(b.out[r].begin(), b.out[r].end(), b.sbuf.begin() + b.sdisp[r]);
-  CFD_MPI(MPI_Alltoallv(b.sbuf.data(), b.scount.data(), b.sdisp.data(), MPI_DOUBLE, b.rbuf.data(), b.rcount.data(),
-                        b.rdisp.data(), MPI_DOUBLE, comm));
+  b.rbuf.resize(total);
+  b.req.assign(b.sources.size() + to.size(), MPI_REQUEST_NULL);
+  size_t q = 0, at = 0;
+  constexpr int kTag = 73;
+  for (const auto& [r, c] : b.sources) {
+    CFD_MPI(MPI_Irecv(b.rbuf.data() + at, c, MPI_DOUBLE, r, kTag, comm, &b.req[q++]));
+    at += static_cast<size_t>(c);
+  }
+  for (size_t k = 0; k < to.size(); ++k)
+    CFD_MPI(MPI_Isend(b.out[to[k]].data(), tocount[k], MPI_DOUBLE, to[k], kTag, comm, &b.req[q++]));
+  CFD_MPI(MPI_Waitall(static_cast<int>(b.req.size()), b.req.data(), MPI_STATUSES_IGNORE));
   return b.rbuf;
 }
 
@@ -187,11 +205,10 @@ void HaloPlan::build(const Decomposition& dec, ParticleStore& p, Real width) {
   for (int& c : rcount) c /= static_cast<int>(rec);  // doubles -> ghosts
   recv_rank_.clear();
   recv_start_.assign(1, 0);
-  for (int r = 0; r < dec.size(); ++r)
-    if (rcount[r] > 0) {
-      recv_rank_.push_back(r);
-      recv_start_.push_back(recv_start_.back() + rcount[r]);
-    }
+  for (const auto& [r, c] : build_buffers_.sources) {
+    recv_rank_.push_back(r);
+    recv_start_.push_back(recv_start_.back() + rcount[r]);
+  }
   const size_t ng = in.size() / rec;
   p.reserve(n + ng);
   p.resize(n + ng);

@@ -2,6 +2,7 @@
 // is separate from the data, built only when the neighbour lists are rebuilt, and its buffers are reused.
 #pragma once
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "cfddem/comm/decomposition.hpp"
@@ -14,12 +15,14 @@ namespace cfddem::comm {
 // allocates nothing once the run has settled to its size.
 struct ExchangeBuffers {
   std::vector<std::vector<double>> out;  // per destination rank
-  std::vector<double> sbuf, rbuf;
-  std::vector<int> scount, rcount, sdisp, rdisp;
+  std::vector<double> rbuf;              // what arrived, grouped by source rank in rank order
+  std::vector<int> rcount;               // per source rank: the doubles that came from it
+  std::vector<std::pair<int, int>> sources;  // (rank, doubles) of the ranks that sent, in rank order
+  std::vector<MPI_Request> req;
 };
 
-// Collective. Sends every owned particle whose centre lies in another rank's box to that rank, with its
-// contact memos. Particles outside the domain must have been removed by the caller; ghosts are dropped.
+// Collective (a rendezvous among the ranks that exchange, then messages between them). Sends every owned
+// particle whose centre lies in another rank's domain to that rank, with its contact memos. Particles outside the domain must have been removed by the caller; ghosts are dropped.
 // Returns the number of particles this rank sent.
 size_t migrate(const Decomposition& dec, particles::ParticleStore& p, particles::ContactMemos& memos,
                ExchangeBuffers& buffers);
