@@ -164,28 +164,13 @@ void Coupler::update_window() {
   faces_ = win_->faces();
 }
 
-void Coupler::view_cells(View& v, grid::Field& f, std::vector<PetscScalar>& buf) {
+void Coupler::view(View& v, grid::Field& f, bool faces, std::vector<PetscScalar>& buf) {
   const grid::Grid& g = gas_.grid();
   if (win_) {
-    f.local_to_global(g.da());  // the owned values of the local vector are the current ones
-    buf.resize(win_->cell_count());
-    win_->fill_cells(f.g, 1, buf.data());
-    v.window = buf.data();
-    v.p = buf.data();
-    return;
-  }
-  v.local = f.l;
-  const PetscScalar* q;
-  CFD_PETSC(VecGetArrayRead(f.l, &q));
-  v.p = const_cast<PetscScalar*>(q);
-}
-
-void Coupler::view_faces(View& v, grid::Field& f, std::vector<PetscScalar>& buf) {
-  const grid::Grid& g = gas_.grid();
-  if (win_) {
-    f.local_to_global(g.fda());
-    buf.resize(win_->face_count());
-    win_->fill_faces(f.g, 1, buf.data());
+    f.local_to_global(faces ? g.fda() : g.da());  // the owned values of the local vector are the current ones
+    buf.resize(faces ? win_->face_count() : win_->cell_count());
+    if (faces) win_->fill_faces(f.g, 1, buf.data());
+    else win_->fill_cells(f.g, 1, buf.data());
     v.window = buf.data();
     v.p = buf.data();
     return;
@@ -460,10 +445,10 @@ void Coupler::deposit(Real dt) {
     View ca, fa, eps, rho, T_view, U[3];
     view_sums(ca, cl_, w_cells_, win_ ? win_->cell_count() : 0, 3);
     view_sums(fa, fl_, w_faces_, win_ ? win_->face_count() : 0, 6);
-    view_cells(eps, gas_.eps(), w_eps_);
-    view_cells(rho, gas_.rho(), w_rho_);
-    if (gas_.energy()) view_cells(T_view, gas_.T(), w_T_);
-    for (int c = 0; c < 3; ++c) view_faces(U[c], gas_.u(c), w_u_[c]);
+    view(eps, gas_.eps(), false, w_eps_);
+    view(rho, gas_.rho(), false, w_rho_);
+    if (gas_.energy()) view(T_view, gas_.T(), false, w_T_);
+    for (int c = 0; c < 3; ++c) view(U[c], gas_.u(c), true, w_u_[c]);
     std::optional<Raw> gpf_raw;
     if (with_gp && !win_) gpf_raw.emplace(gpl_, true);
     const PetscScalar* gpf = !with_gp ? nullptr : win_ ? w_gp_.data() : gpf_raw->data();
@@ -609,10 +594,10 @@ void Coupler::exchange(Real dt) {
   if (with_gp && !win_) gpf_raw.emplace(gpl_, true);
   const PetscScalar* gpf = !with_gp ? nullptr : win_ ? w_gp_.data() : gpf_raw->data();
   View T_view, U[3], eps;
-  if (heat_) view_cells(T_view, gas_.T(), w_T_);
+  if (heat_) view(T_view, gas_.T(), false, w_T_);
   const PetscScalar* T = heat_ ? T_view.data() : nullptr;
-  for (int c = 0; c < 3; ++c) view_faces(U[c], gas_.u(c), w_u_[c]);
-  view_cells(eps, gas_.eps(), w_eps_);
+  for (int c = 0; c < 3; ++c) view(U[c], gas_.u(c), true, w_u_[c]);
+  view(eps, gas_.eps(), false, w_eps_);
   double loc[7] = {0, 0, 0, 0, 0, 0, 0};
   with_shape(g.cells(), [&](auto shape) {
     using S = decltype(shape);

@@ -10,35 +10,6 @@ namespace cfddem::coupling {
 
 namespace {
 
-// Owner rank and offset in the owner's block of point (i, j, k) of a DMDA, from its ownership ranges.
-struct Owners {
-  std::vector<PetscInt> start[3], size[3];
-  PetscInt procs[3];
-  explicit Owners(DM dm) {
-    CFD_PETSC(DMDAGetInfo(dm, nullptr, nullptr, nullptr, nullptr, &procs[0], &procs[1], &procs[2], nullptr, nullptr,
-                          nullptr, nullptr, nullptr, nullptr));
-    const PetscInt* l[3];
-    CFD_PETSC(DMDAGetOwnershipRanges(dm, &l[0], &l[1], &l[2]));
-    for (int d = 0; d < 3; ++d) {
-      PetscInt s = 0;
-      for (PetscInt r = 0; r < procs[d]; ++r) {
-        start[d].push_back(s);
-        size[d].push_back(l[d][r]);
-        s += l[d][r];
-      }
-    }
-  }
-  PetscSFNode operator()(const Int3& c) const {
-    PetscInt r[3];
-    for (int d = 0; d < 3; ++d)
-      r[d] = static_cast<PetscInt>(std::upper_bound(start[d].begin(), start[d].end(), c[d]) - start[d].begin()) - 1;
-    PetscSFNode n;
-    n.rank = r[0] + procs[0] * (r[1] + procs[1] * r[2]);
-    n.index = ((c[2] - start[2][r[2]]) * size[1][r[1]] + (c[1] - start[1][r[1]])) * size[0][r[0]] + (c[0] - start[0][r[0]]);
-    return n;
-  }
-};
-
 // A star forest whose leaves are the points of the box [lo, hi) (x fastest) and whose roots are the same
 // points in the DMDA's global ordering on their owners; a point outside the DMDA (a layer past the domain's
 // faces) takes the nearest point inside, as the gas's ghost cells take their mirror's value.
@@ -47,13 +18,16 @@ PetscSF box_sf(DM dm, const Int3& lo, const Int3& hi) {
   CFD_PETSC(DMDAGetCorners(dm, nullptr, nullptr, nullptr, &xm, &ym, &zm));
   CFD_PETSC(DMDAGetInfo(dm, nullptr, &M[0], &M[1], &M[2], nullptr, nullptr, nullptr, nullptr, nullptr, nullptr,
                         nullptr, nullptr, nullptr));
-  const Owners own(dm);
+  const grid::DmdaOwners own(dm);
   std::vector<PetscSFNode> remote;
   remote.reserve(static_cast<size_t>(hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]));
   for (Int k = lo[2]; k < hi[2]; ++k)
     for (Int j = lo[1]; j < hi[1]; ++j)
-      for (Int i = lo[0]; i < hi[0]; ++i)
-        remote.push_back(own({std::clamp<Int>(i, 0, M[0] - 1), std::clamp<Int>(j, 0, M[1] - 1), std::clamp<Int>(k, 0, M[2] - 1)}));
+      for (Int i = lo[0]; i < hi[0]; ++i) {
+        const auto [rank, index] = own.locate({std::clamp<Int>(i, 0, M[0] - 1), std::clamp<Int>(j, 0, M[1] - 1),
+                                               std::clamp<Int>(k, 0, M[2] - 1)});
+        remote.push_back(PetscSFNode{rank, index});
+      }
   PetscSF sf;
   CFD_PETSC(PetscSFCreate(PetscObjectComm(reinterpret_cast<PetscObject>(dm)), &sf));
   CFD_PETSC(PetscSFSetGraph(sf, xm * ym * zm, static_cast<PetscInt>(remote.size()), nullptr, PETSC_COPY_VALUES,

@@ -31,43 +31,6 @@ Int mg_levels(const grid::Grid& g) {
   return levels;
 }
 
-// Global PETSc index of cell c on a DMDA whose rank boxes are given by the ownership ranges.
-struct DmdaIndexer {
-  std::vector<PetscInt> start[3], size[3];
-  std::vector<PetscInt> offset;  // first global index of each rank's box
-  PetscInt procs[3];
-  explicit DmdaIndexer(DM dm) {
-    CFD_PETSC(DMDAGetInfo(dm, nullptr, nullptr, nullptr, nullptr, &procs[0], &procs[1], &procs[2], nullptr,
-                          nullptr, nullptr, nullptr, nullptr, nullptr));
-    const PetscInt* l[3];
-    CFD_PETSC(DMDAGetOwnershipRanges(dm, &l[0], &l[1], &l[2]));
-    for (int d = 0; d < 3; ++d) {
-      PetscInt s = 0;
-      for (PetscInt r = 0; r < procs[d]; ++r) {
-        start[d].push_back(s);
-        size[d].push_back(l[d][r]);
-        s += l[d][r];
-      }
-    }
-    PetscInt o = 0;
-    for (PetscInt rz = 0; rz < procs[2]; ++rz)
-      for (PetscInt ry = 0; ry < procs[1]; ++ry)
-        for (PetscInt rx = 0; rx < procs[0]; ++rx) {
-          offset.push_back(o);
-          o += size[0][rx] * size[1][ry] * size[2][rz];
-        }
-  }
-  PetscInt operator()(const Int3& c) const {
-    PetscInt r[3];
-    for (int d = 0; d < 3; ++d) {
-      r[d] = static_cast<PetscInt>(std::upper_bound(start[d].begin(), start[d].end(), c[d]) - start[d].begin()) - 1;
-    }
-    const PetscInt box = r[0] + procs[0] * (r[1] + procs[1] * r[2]);
-    return offset[box] + ((c[2] - start[2][r[2]]) * size[1][r[1]] + (c[1] - start[1][r[1]])) * size[0][r[0]] +
-           (c[0] - start[0][r[0]]);
-  }
-};
-
 // Cell-centred trilinear prolongation from coarse DMDA dc to fine DMDA df (each direction refined by 2 or
 // not at all). A fine cell takes 3/4 of its parent and 1/4 of the parent's neighbour on its side, per
 // direction; at a non-periodic boundary it takes its parent alone. With restriction P^T and Galerkin coarse
@@ -83,7 +46,7 @@ Mat cell_centred_prolongation(DM dc, DM df) {
     if (nf[d] != nc[d] && nf[d] != 2 * nc[d])
       throw Error(format("pressure multigrid: level sizes %d and %d are not a factor 2 apart",
                          static_cast<int>(nf[d]), static_cast<int>(nc[d])));
-  const DmdaIndexer coarse(dc), fine(df);
+  const grid::DmdaOwners coarse(dc), fine(df);
   PetscInt xs, ys, zs, xm, ym, zm, ml, mc;
   CFD_PETSC(DMDAGetCorners(df, &xs, &ys, &zs, &xm, &ym, &zm));
   ml = xm * ym * zm;
@@ -128,10 +91,10 @@ Mat cell_centred_prolongation(DM dc, DM df) {
         for (int c = 0; c < mz; ++c)
           for (int b = 0; b < my; ++b)
             for (int a = 0; a < mx; ++a) {
-              cols[n] = coarse({ix[a], iy[b], iz[c]});
+              cols[n] = coarse.global_index({ix[a], iy[b], iz[c]});
               vals[n++] = wx[a] * wy[b] * wz[c];
             }
-        const PetscInt row = fine({i, j, k});
+        const PetscInt row = fine.global_index({i, j, k});
         CFD_PETSC(MatSetValues(P, 1, &row, n, cols, vals, INSERT_VALUES));
       }
   CFD_PETSC(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));

@@ -140,6 +140,37 @@ Array3::~Array3() {
     DMDAVecRestoreArray(da_, v_, &a_);
 }
 
+DmdaOwners::DmdaOwners(DM dm) {
+  CFD_PETSC(DMDAGetInfo(dm, nullptr, nullptr, nullptr, nullptr, &procs_[0], &procs_[1], &procs_[2], nullptr, nullptr,
+                        nullptr, nullptr, nullptr, nullptr));
+  const PetscInt* l[3];
+  CFD_PETSC(DMDAGetOwnershipRanges(dm, &l[0], &l[1], &l[2]));
+  for (int d = 0; d < 3; ++d) {
+    PetscInt s = 0;
+    for (PetscInt r = 0; r < procs_[d]; ++r) {
+      start_[d].push_back(s);
+      size_[d].push_back(l[d][r]);
+      s += l[d][r];
+    }
+  }
+  PetscInt o = 0;
+  for (PetscInt rz = 0; rz < procs_[2]; ++rz)
+    for (PetscInt ry = 0; ry < procs_[1]; ++ry)
+      for (PetscInt rx = 0; rx < procs_[0]; ++rx) {
+        offset_.push_back(o);
+        o += size_[0][rx] * size_[1][ry] * size_[2][rz];
+      }
+}
+
+std::pair<int, PetscInt> DmdaOwners::locate(const Int3& c) const {
+  PetscInt r[3];
+  for (int d = 0; d < 3; ++d)
+    r[d] = static_cast<PetscInt>(std::upper_bound(start_[d].begin(), start_[d].end(), c[d]) - start_[d].begin()) - 1;
+  const int box = static_cast<int>(r[0] + procs_[0] * (r[1] + procs_[1] * r[2]));
+  return {box, ((c[2] - start_[2][r[2]]) * size_[1][r[1]] + (c[1] - start_[1][r[1]])) * size_[0][r[0]] +
+                   (c[0] - start_[0][r[0]])};
+}
+
 void Field::create(DM da, const char* name) {
   CFD_PETSC(DMCreateGlobalVector(da, &g));
   CFD_PETSC(DMCreateLocalVector(da, &l));

@@ -276,17 +276,22 @@ dem::DemParams rain_params() {
   return par;
 }
 
-std::map<particles::Id, test::PState> rain(MPI_Comm comm, int steps, dem::DemStats* stats,
-                                           const std::string& checkpoint = "", int restart_at = -1) {
-  const auto par = rain_params();
-  auto W = test::make_dem(comm, {0.06, 0.012, 0.03}, {12, 2, 6}, par);
-  auto& dem = *W.dem;
+// The rain's 400 polydisperse particles, at random in the lower two thirds of the box, moving sideways.
+void add_rain(test::DemWorld& W) {
   dem::Species sp;
   sp.diameters = {0.0018, 0.002, 0.0024};
   sp.fractions = {0.3, 0.4, 0.3};
   sp.density = kRho;
   sp.velocity = {0.3, 0, -0.2};
-  dem::insert_random(*W.dec, dem.particles(), sp, {0, 0, 0.001}, {0.06, 0.012, 0.02}, 400, 42, 0, "test");
+  dem::insert_random(*W.dec, W.dem->particles(), sp, {0, 0, 0.001}, {0.06, 0.012, 0.02}, 400, 42, 0, "test");
+}
+
+std::map<particles::Id, test::PState> rain(MPI_Comm comm, int steps, dem::DemStats* stats,
+                                           const std::string& checkpoint = "", int restart_at = -1) {
+  const auto par = rain_params();
+  auto W = test::make_dem(comm, {0.06, 0.012, 0.03}, {12, 2, 6}, par);
+  auto& dem = *W.dem;
+  add_rain(W);
   dem.setup();
   const double dt = dem.collision_time() / 20;
   if (restart_at < 0) {
@@ -369,12 +374,7 @@ std::map<particles::Id, test::PState> rain_on_bins(MPI_Comm comm, int steps, int
   };
   W.dec->use_bins(g, map(0));
   auto& dem = *W.dem;
-  dem::Species sp;
-  sp.diameters = {0.0018, 0.002, 0.0024};
-  sp.fractions = {0.3, 0.4, 0.3};
-  sp.density = kRho;
-  sp.velocity = {0.3, 0, -0.2};
-  dem::insert_random(*W.dec, dem.particles(), sp, {0, 0, 0.001}, {0.06, 0.012, 0.02}, 400, 42, 0, "test");
+  add_rain(W);
   dem.setup();
   const double dt = dem.collision_time() / 20;
   long long staged = 0;

@@ -104,8 +104,7 @@ class Coupler {
     PetscScalar* data() const { return p; }
   };
   // The view of a gas field on cells (faces: on the face DMDA), filled into buf when there is a window.
-  void view_cells(View& v, grid::Field& f, std::vector<PetscScalar>& buf);
-  void view_faces(View& v, grid::Field& f, std::vector<PetscScalar>& buf);
+  void view(View& v, grid::Field& f, bool faces, std::vector<PetscScalar>& buf);
   // A local accumulator (dof values a point, zeroed): the DMDA's local vector l, or buf on the window.
   void view_sums(View& v, Vec l, std::vector<PetscScalar>& buf, size_t points, int dof);
   DM cda_ = nullptr, fda6_ = nullptr;  // cell deposits (volume, H, Q) and face deposits (K, f per component)

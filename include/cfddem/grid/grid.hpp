@@ -6,6 +6,9 @@
 #pragma once
 #include <petscdmda.h>
 
+#include <utility>
+#include <vector>
+
 #include "cfddem/config/case.hpp"
 
 namespace cfddem::grid {
@@ -105,6 +108,24 @@ class Array3 {
   Vec v_;
   bool ro_;
   PetscScalar*** a_ = nullptr;
+};
+
+// Which rank owns point c of a DMDA, and where in that rank's block of a global vector (from the DMDA's
+// ownership ranges; x fastest). Holds a few numbers per rank box.
+class DmdaOwners {
+ public:
+  explicit DmdaOwners(DM dm);
+  // The owner rank and the point's index in the owner's block.
+  std::pair<int, PetscInt> locate(const Int3& c) const;
+  // The point's index in PETSc's global ordering.
+  PetscInt global_index(const Int3& c) const {
+    const auto [r, i] = locate(c);
+    return offset_[r] + i;
+  }
+
+ private:
+  std::vector<PetscInt> start_[3], size_[3], offset_;  // per direction; offset_: first index of each box
+  PetscInt procs_[3]{};
 };
 
 // A field: one global vector and its ghosted local copy.
