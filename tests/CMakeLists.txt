@@ -99,6 +99,12 @@ cfd_test(mpi_suites_registered COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_suites.
 # Migration through rank corners needs a 2 x 2 x 2 split: the migration test once more at 8 ranks.
 cfd_test(mpi_Dem.Migration_np8 COMMAND ${_mpirun} 8 ${_preflags} $<TARGET_FILE:cfddem_mpi_tests> ${MPIEXEC_POSTFLAGS}
                                        --gtest_filter=Dem.Migration* PROPERTIES PROCESSORS 2 TIMEOUT 600)
+# The particles on the METIS partition at 3 and 8 ranks too (issue 16): the coupled hot box against one
+# rank, and the torn-partition rain.
+foreach(np 3 8)
+  cfd_test(mpi_Metis_np${np} COMMAND ${_mpirun} ${np} ${_preflags} $<TARGET_FILE:cfddem_mpi_tests> ${MPIEXEC_POSTFLAGS}
+                                     --gtest_filter=Coupling.SameRunOnAMetis*:Dem.RainOnA* PROPERTIES PROCESSORS 2 TIMEOUT 600)
+endforeach()
 
 
 # The command line: bad input stops with the message and exit code 1, --check prints the resolved case,

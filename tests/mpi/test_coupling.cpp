@@ -251,7 +251,7 @@ namespace {
 void same_on_all_ranks_and_one(bool metis) {
   const double dt = 1e-4;
   const int steps = 100;
-  auto cfg = hot_box(dt);
+  auto cfg = hot_box(dt, metis ? "12, 6, 6" : "6, 6, 6");  // METIS: cells that the gas can split at 3 ranks too
   cfg.solver.mass_tol = 1e-13;
   cfg.solver.pressure_rtol = 1e-12;
   cfg.solver.pressure_atol = 1e-20;

@@ -369,7 +369,7 @@ std::map<particles::Id, test::PState> rain_on_bins(MPI_Comm comm, int steps, int
   g.n = {12, 2, 6};
   auto map = [&](int seed) {
     std::vector<int> owner(g.count());
-    for (Int b = 0; b < g.count(); ++b) owner[b] = static_cast<int>((b * 7 + seed * 3 + b / 5) % size);
+    for (Int b = 0; b < g.count(); ++b) owner[b] = static_cast<int>((b * 7 + seed + b / 5) % size);
     return owner;
   };
   W.dec->use_bins(g, map(0));
