@@ -294,7 +294,7 @@ void declare(Section& s, CaseConfig& cfg) {
   bal.real("threshold", cfg.balance.threshold).def(1.1).gt(1)
       .help("metis: repartition when the busiest rank's particle work exceeds this times the mean");
   bal.real("contact_weight", cfg.balance.contact_weight).def(0.1).ge(0)
-      .help("the work of a particle's contact against that of the particle itself (measured 0.1 in coupled bubble cases, 0.14 without gas)");
+      .help("the work of a particle's contact against that of the particle itself (from the DEM benchmarks: 0.1 with the coupling's per-particle work, 0.14 without gas; docs/parallel.md)");
 
   s.string_map("petsc", cfg.petsc, "PETSc options (without the leading '-'), e.g. ksp_monitor: \"\"; the command line wins");
 
