@@ -8,7 +8,7 @@
 # The bubble cases split the bed across x only (grid.ranks: [0, 1, 1]), so that every rank holds an equal
 # slice of the bed: 120 columns of cells allow at most 40 ranks (3 columns each). For more ranks, set
 # grid.ranks to [n_x, 1, n_z] in tools/bubble_cases.py (n_x n_z = ranks) and rerun it. Once the bubble forms
-# the x slices are out of balance (the busiest rank 1.3-1.6 times the mean at 16-64 ranks, docs/parallel.md);
+# the x slices are out of balance (the busiest rank 1.2-1.6 times the mean at 16-64 ranks, docs/parallel.md);
 # `balance: {method: metis}` in the cases gives the particles a partition of their own (about 1.1).
 # Cost measured on 2 cores (docs/bubbles.md) sets the wall time below; adjust it to your nodes.
 #SBATCH --job-name=cfddem-bubble-1mm
