@@ -80,6 +80,14 @@ CASES = [
     ("bubbles without the energy equation", "time: {end: 0.01}",
      "time: {end: 0.01}\ngas: {energy: false}\noutput: {bubbles: {interval: 0.01}}", 1, 1,
      r"case.yaml:\d+:\d+: output: output.bubbles needs the energy equation"),
+    ("a balance method that does not exist", "time: {end: 0.01}", "time: {end: 0.01}\nbalance: {method: rcb}", 1, 1,
+     r"case.yaml:\d+:\d+: balance.method: .*rcb.*boxes, metis"),
+    ("a balance threshold of 1", "time: {end: 0.01}", "time: {end: 0.01}\nbalance: {method: metis, threshold: 1}", 1, 1,
+     r"case.yaml:\d+:\d+: balance.threshold"),
+    ("the METIS partition of a fixed bed", "contact: {k_n: 1000}", "contact: {k_n: 1000}\n  frozen: true\nbalance: {method: metis}",
+     1, 1, r"case.yaml:\d+:\d+: balance: balance.method: metis: a fixed bed \(particles.frozen\) has no particle work"),
+    ("the METIS partition runs", "time: {end: 0.01}", "time: {end: 0.01}\nbalance: {method: metis}", 2, 0,
+     r"# check passed: grid 8 x 1 x 12 .* between 2 ranks"),
 ]
 
 failed = 0

@@ -329,6 +329,8 @@ void declare(Section& s, CaseConfig& cfg) {
     }
     if (cfg.balance.method == BalanceMethod::Metis && !cfg.particles.any())
       c.fail("balance", "balance.method: metis needs particles");
+    if (cfg.balance.method == BalanceMethod::Metis && cfg.particles.frozen)
+      c.fail("balance", "balance.method: metis: a fixed bed (particles.frozen) has no particle work to balance; use boxes");
     if (cfg.gas.model == GasModel::Incompressible && cfg.gas.heat_source != 0)
       c.fail("gas", "gas.heat_source needs the compressible model (an incompressible gas cannot expand)");
     if (cfg.output.bubbles.interval > 0 && !cfg.gas.energy)
