@@ -199,20 +199,21 @@ Simulation::Simulation(MPI_Comm comm, const config::CaseConfig& cfg, RunOptions 
                    saved.has("dem.cuts") && saved.array("dem.cuts") == flat_cuts(*grid_) &&
                    saved_bins == (cfg_.balance.method == config::BalanceMethod::Metis);
       if (same_split && saved_bins) {
-        const auto& a = saved.array("dem.bin_owner", static_cast<size_t>(grid_->global_cells()));
-        std::vector<int> owner(a.size());
-        for (size_t b = 0; b < a.size(); ++b) {
-          if (!(a[b] >= 0 && a[b] < size)) throw InputError(format("--restart '%s': /run/dem.bin_owner names rank %g of %d",
-                                                                    opt_.restart.c_str(), a[b], size));
-          owner[b] = static_cast<int>(a[b]);
-        }
-        dec_->use_bins(cell_bins(*grid_), std::move(owner));
-        if (saved.has("dem.bin_owner_staged")) {  // a repartition the stopped run had made but not yet taken
-          const auto& z = saved.array("dem.bin_owner_staged", a.size());
-          std::vector<int> staged(z.size());
-          for (size_t b = 0; b < z.size(); ++b) staged[b] = std::clamp(static_cast<int>(z[b]), 0, size - 1);
-          dec_->stage_bins(cell_bins(*grid_), std::move(staged));
-        }
+        // each cell's rank, as the checkpoint holds it (doubles), checked
+        auto owners = [&](const std::string& key) {
+          const auto& a = saved.array(key, static_cast<size_t>(grid_->global_cells()));
+          std::vector<int> owner(a.size());
+          for (size_t b = 0; b < a.size(); ++b) {
+            if (!(a[b] >= 0 && a[b] < size && a[b] == std::floor(a[b])))
+              throw InputError(format("--restart '%s': /run/%s names rank %g of %d", opt_.restart.c_str(), key.c_str(),
+                                      a[b], size));
+            owner[b] = static_cast<int>(a[b]);
+          }
+          return owner;
+        };
+        dec_->use_bins(cell_bins(*grid_), owners("dem.bin_owner"));
+        // a repartition the stopped run had made but not yet taken
+        if (saved.has("dem.bin_owner_staged")) dec_->stage_bins(cell_bins(*grid_), owners("dem.bin_owner_staged"));
       }
       std::vector<long long> rows;
       if (same_split)

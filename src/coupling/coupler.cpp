@@ -143,7 +143,7 @@ Coupler::~Coupler() {
 }
 
 Coupler::View::~View() {
-  if (window || !local) return;
+  if (!local) return;  // the window's copy: nothing to give back
   if (read_only) {
     const PetscScalar* q = p;
     VecRestoreArrayRead(local, &q);
@@ -171,7 +171,6 @@ void Coupler::view(View& v, grid::Field& f, bool faces, std::vector<PetscScalar>
     buf.resize(faces ? win_->face_count() : win_->cell_count());
     if (faces) win_->fill_faces(f.g, 1, buf.data());
     else win_->fill_cells(f.g, 1, buf.data());
-    v.window = buf.data();
     v.p = buf.data();
     return;
   }
@@ -184,7 +183,6 @@ void Coupler::view(View& v, grid::Field& f, bool faces, std::vector<PetscScalar>
 void Coupler::view_sums(View& v, Vec l, std::vector<PetscScalar>& buf, size_t points, int dof) {
   if (win_) {
     buf.assign(points * dof, 0.0);
-    v.window = buf.data();
     v.p = buf.data();
     return;
   }

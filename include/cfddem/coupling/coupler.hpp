@@ -20,7 +20,6 @@
 #include <petscdmda.h>
 
 #include <memory>
-#include <optional>
 #include <vector>
 
 #include "cfddem/core/run_state.hpp"
@@ -92,8 +91,7 @@ class Coupler {
   void update_window();  // collective: the window for the current partition (none on the rank boxes)
   // A field's values where the particles read them: the DMDA's local vector, or the window's copy.
   struct View {
-    std::optional<PetscScalar*> window;
-    Vec local = nullptr;
+    Vec local = nullptr;  // the local vector whose array p is (null: p is the window's copy)
     bool read_only = true;
     PetscScalar* p = nullptr;
     View() = default;
