@@ -7,7 +7,7 @@ add_executable(cfddem_unit_tests mpi_main.cpp unit/test_schema.cpp unit/test_mod
 target_link_libraries(cfddem_unit_tests PRIVATE cfddem_app GTest::gtest)
 add_executable(cfddem_mpi_tests mpi_main.cpp mpi/test_verification.cpp mpi/test_pressure.cpp mpi/test_dem.cpp
                mpi/test_coupling.cpp mpi/test_bubbles.cpp mpi/test_stability.cpp mpi/test_balance.cpp)
-target_link_libraries(cfddem_mpi_tests PRIVATE cfddem_app GTest::gtest)
+target_link_libraries(cfddem_mpi_tests PRIVATE cfddem_app yaml-cpp GTest::gtest)
 
 # The launcher as FindMPI found it, with its pre-flags; Open MPI also gets --oversubscribe (the suite runs 4
 # and 8 ranks on machines of fewer cores), unless CFDDEM_OVERSUBSCRIBE is OFF.
@@ -63,19 +63,28 @@ endfunction()
 
 # A GoogleTest suite of the MPI binary at each rank count of RANKS: ctest names it mpi_<suite>_np<N>, so a
 # failure names the suite and the rank count.
+# With PARTITION metis: the suite on the particles' METIS partition (CFDDEM_TEST_PARTITION, tests/mpi/helpers.hpp),
+# named mpi_<suite>_metis_np<N>.
 function(cfd_mpi_test suite)
-  cmake_parse_arguments(T "" "TIMEOUT" "RANKS" ${ARGN})
+  cmake_parse_arguments(T "" "TIMEOUT;PARTITION" "RANKS" ${ARGN})
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 1200)
+  endif()
+  set(tag "")
+  if(T_PARTITION)
+    set(tag "_${T_PARTITION}")
   endif()
   foreach(np ${T_RANKS})
     set(procs ${np})
     if(procs GREATER 4)
       set(procs 4)
     endif()
-    cfd_test(mpi_${suite}_np${np}
+    cfd_test(mpi_${suite}${tag}_np${np}
              COMMAND ${_mpirun} ${np} ${_preflags} $<TARGET_FILE:cfddem_mpi_tests> ${MPIEXEC_POSTFLAGS} --gtest_filter=${suite}.*
              PROPERTIES PROCESSORS ${procs} TIMEOUT ${T_TIMEOUT})
+    if(T_PARTITION)
+      set_property(TEST mpi_${suite}${tag}_np${np} APPEND PROPERTY ENVIRONMENT CFDDEM_TEST_PARTITION=${T_PARTITION})
+    endif()
   endforeach()
 endfunction()
 
@@ -91,6 +100,14 @@ foreach(suite ${_mpi_suites})
   cfd_mpi_test(${suite} RANKS 1 2 4)
 endforeach()
 cfd_mpi_test(DemSlow RANKS 2)
+# The suites with moving particles once more on the particles' METIS partition (issue 16): every simulation
+# checks its balance every millisecond and repartitions when 1 % out of balance, every DEM world starts on
+# METIS's partition of its cells; the assertions are the same. (Verification and PressureSolver have no
+# particles.)
+foreach(suite Dem Coupling Bubbles Stability Balance)
+  cfd_mpi_test(${suite} RANKS 1 2 4 PARTITION metis)
+endforeach()
+cfd_mpi_test(DemSlow RANKS 2 PARTITION metis)
 
 # A suite added to a binary but not above would never run: the binaries' suites must be the lists above.
 cfd_test(unit_suites_registered COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_suites.sh $<TARGET_FILE:cfddem_unit_tests> ${_unit_suites})
@@ -164,6 +181,12 @@ cfd_test(packed_bed_heating_np2
 # branch meets the plateau, is Ergun's at the bed's own porosity within 3 % (measured -0.3 %); Wen-Yu is reported.
 cfd_test(minimum_fluidization_np2
          COMMAND sh -c "rm -rf out/minimum_fluidization && ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${_preflags_text} ${_cfddem} ${PROJECT_SOURCE_DIR}/cases/minimum_fluidization/case.yaml && ${_python} ${PROJECT_SOURCE_DIR}/tools/min_fluidization.py out/minimum_fluidization ${PROJECT_SOURCE_DIR}/cases/minimum_fluidization/case.yaml --plateau-tol 0.01 --umf-tol 0.03"
+         PROPERTIES PROCESSORS 2 TIMEOUT 2400)
+
+# The same on the particles' METIS partition (issue 16; checked every 5 ms, repartitioned when 5 % out of
+# balance): the same tolerances. The column settles into the lower ranks' boxes, so the partition matters.
+cfd_test(minimum_fluidization_metis_np2
+         COMMAND sh -c "rm -rf out/minimum_fluidization && cp ${PROJECT_SOURCE_DIR}/cases/minimum_fluidization/case.yaml metis.yaml && echo 'balance: {method: metis, threshold: 1.05}' >> metis.yaml && ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${_preflags_text} ${_cfddem} metis.yaml && ${_python} ${PROJECT_SOURCE_DIR}/tools/min_fluidization.py out/minimum_fluidization metis.yaml --plateau-tol 0.01 --umf-tol 0.03 && ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_repartitioned.py out/minimum_fluidization"
          PROPERTIES PROCESSORS 2 TIMEOUT 2400)
 
 # A run that breaks down stops with the step, the place and the quantity, and leaves its earlier snapshots

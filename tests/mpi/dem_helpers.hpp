@@ -5,9 +5,12 @@
 #include <memory>
 #include <vector>
 
+#include "cfddem/app/balance.hpp"
+#include "cfddem/comm/partition.hpp"
 #include "cfddem/dem/dem_solver.hpp"
 #include "cfddem/dem/insertion.hpp"
 #include "cfddem/grid/grid.hpp"
+#include "helpers.hpp"
 
 namespace cfddem::test {
 
@@ -23,6 +26,15 @@ inline DemWorld make_dem(MPI_Comm comm, const Vec3& size, const Int3& cells, con
   config::GridConfig gc{cells, {false, false, false}};
   w.grid = std::make_unique<grid::Grid>(comm, dom, gc);
   w.dec = std::make_unique<comm::Decomposition>(comm, w.grid->rank_cuts());
+  if (metis_partition()) {
+    // CFDDEM_TEST_PARTITION=metis: the particles on METIS's partition of the cells (all cells weighed alike:
+    // these worlds have no balancer), renumbered against the boxes like a run's first partition
+    const comm::BinGrid bins = app::cell_bins(*w.grid);
+    std::vector<int> boxes(static_cast<size_t>(bins.count()));
+    for (Int b = 0; b < bins.count(); ++b) boxes[static_cast<size_t>(b)] = w.dec->owner_of(bins.centre(b));
+    const std::vector<double> alike(boxes.size(), 1.0), none(boxes.size(), 0.0);
+    w.dec->use_bins(bins, comm::partition_bins(bins, alike, none, w.dec->size(), &boxes));
+  }
   w.dem = std::make_unique<dem::DemSolver>(*w.dec, par);
   return w;
 }

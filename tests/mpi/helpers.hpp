@@ -2,6 +2,9 @@
 #pragma once
 #include <petscdmda.h>
 
+#include <yaml-cpp/yaml.h>
+
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -9,7 +12,31 @@
 
 namespace cfddem::test {
 
-inline config::CaseConfig make_case(const std::string& yaml) { return config::parse_case(yaml, "test.yaml"); }
+// CFDDEM_TEST_PARTITION=metis (the ctests mpi_<suite>_metis_np<N>, issue 16): the suites run with the
+// particles on their METIS partition (docs/parallel.md, "Balancing the particles") instead of the gas's
+// rank boxes: the simulations through make_case, the DEM worlds through make_dem (dem_helpers.hpp).
+inline bool metis_partition() {
+  const char* v = std::getenv("CFDDEM_TEST_PARTITION");
+  return v && std::string(v) == "metis";
+}
+
+// A case from YAML text. Under CFDDEM_TEST_PARTITION=metis, a case with moving particles whose text names no
+// balance.method runs on the METIS partition, checked every millisecond of simulated time and repartitioned
+// whenever the largest rank's work is 1 % above the mean: far more often than a real run, so that every
+// test's particles cross many partitions. (Fixed beds and cases without particles have no particle
+// partition: unchanged.)
+inline config::CaseConfig make_case(const std::string& yaml) {
+  auto cfg = config::parse_case(yaml, "test.yaml");
+  if (metis_partition() && cfg.particles.any() && !cfg.particles.frozen) {
+    const YAML::Node doc = YAML::Load(yaml);
+    if (!(doc["balance"] && doc["balance"]["method"])) {
+      cfg.balance.method = config::BalanceMethod::Metis;
+      cfg.balance.interval = 1e-3;
+      cfg.balance.threshold = 1.01;
+    }
+  }
+  return cfg;
+}
 
 // A cell field of the simulation in natural ordering, gathered on rank 0 (empty elsewhere). Collective.
 inline std::vector<double> gather(const grid::Grid& g, grid::Field& f) {
