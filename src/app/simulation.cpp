@@ -9,6 +9,7 @@
 
 #include "cfddem/core/log.hpp"
 #include "cfddem/core/profile.hpp"
+#include "cfddem/diag/ranks.hpp"
 #include "cfddem/dem/insertion.hpp"
 #include "cfddem/io/checkpoint.hpp"
 #include "cfddem/io/particle_file.hpp"
@@ -394,6 +395,7 @@ RunSummary Simulation::run(Real t_stop) {
   for (size_t k = 0; k < std::size(kReported); ++k) phase0[k] = profile::seconds(kReported[k]);
   const double forces0 = profile::seconds(Phase::DemForces);
   const long long rebuilds0 = dem_ ? dem_->rebuilds() : 0;
+  const RankCounts ranks0 = rank_counts();
   RunSummary sum;
   int size = 1;
   MPI_Comm_size(comm_, &size);
@@ -581,6 +583,7 @@ RunSummary Simulation::run(Real t_stop) {
   sum.halo_seconds = top[5];
   sum.rebuild_seconds = top[6];
   auto ratio = [&](int k) { return total[k] > 0 ? top[k] / (total[k] / size) : 1.0; };
+  if (opt_.write_output) write_rank_table(ranks0, sum);
   if (opt_.progress) {
     if (gas_model)
       log0(comm_, format("done: t = %.6e s in %d steps, %.2f s wall (%.3e s per cell-step); max mass residual %.2e\n",
@@ -606,6 +609,42 @@ RunSummary Simulation::run(Real t_stop) {
                                cfg_.output.directory + "/monitors.csv\n");
   }
   return sum;
+}
+
+namespace {
+// The phases of ranks.csv, with their column prefixes (docs/output.md).
+constexpr std::pair<profile::Phase, const char*> kRankPhases[] = {
+    {profile::Phase::Deposit, "deposit"},     {profile::Phase::Gas, "gas"},         {profile::Phase::Pressure, "pressure"},
+    {profile::Phase::Exchange, "exchange"},   {profile::Phase::DEM, "dem"},         {profile::Phase::DemForces, "contact_loop"},
+    {profile::Phase::Halo, "halo"},           {profile::Phase::Rebuild, "rebuild"}, {profile::Phase::Migration, "migration"}};
+}  // namespace
+
+Simulation::RankCounts Simulation::rank_counts() const {
+  RankCounts c;
+  static_assert(std::size(kRankPhases) == std::size(c.phase));
+  for (size_t k = 0; k < std::size(kRankPhases); ++k) c.phase[k] = profile::counts(kRankPhases[k].first);
+  if (dem_) c.occupancy = dem_->occupancy();
+  return c;
+}
+
+void Simulation::write_rank_table(const RankCounts& from, const RunSummary& sum) const {
+  const RankCounts now = rank_counts();
+  const auto& box = grid_->owned();
+  std::vector<std::string> names = {"cells", "particles", "ghosts", "steps", "dem_steps", "wall_s"};
+  const long long substeps = now.occupancy.steps - from.occupancy.steps;
+  const double per = substeps > 0 ? 1.0 / static_cast<double>(substeps) : 0.0;
+  std::vector<double> values = {
+      static_cast<double>(box.hi[0] - box.lo[0]) * static_cast<double>(box.hi[1] - box.lo[1]) *
+          static_cast<double>(box.hi[2] - box.lo[2]),
+      (now.occupancy.owned - from.occupancy.owned) * per, (now.occupancy.ghosts - from.occupancy.ghosts) * per,
+      static_cast<double>(sum.steps), static_cast<double>(substeps), sum.wall_seconds};
+  for (size_t k = 0; k < std::size(kRankPhases); ++k) {
+    const profile::Counts d = now.phase[k] - from.phase[k];
+    const std::string p = kRankPhases[k].second;
+    for (const char* q : {"_s", "_messages", "_bytes", "_reductions"}) names.push_back(p + q);
+    values.insert(values.end(), {d.seconds, d.messages, d.bytes, d.reductions});
+  }
+  diag::write_rank_table(comm_, cfg_.output.directory + "/ranks.csv", names, values);
 }
 
 }  // namespace cfddem::app

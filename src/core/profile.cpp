@@ -47,10 +47,14 @@ PetscLogStage time_stage() {
   return registry().stage;
 }
 
-double seconds(Phase p) {
+double seconds(Phase p) { return counts(p).seconds; }
+
+Counts counts(Phase p) {
   PetscEventPerfInfo info{};
   CFD_PETSC(PetscLogEventGetPerfInfo(time_stage(), event(p), &info));
-  return info.time;
+  return {info.time, info.numMessages, info.messageLength, info.numReductions};
 }
+
+const char* name(Phase p) { return kNames[static_cast<size_t>(p)]; }
 
 }  // namespace cfddem::profile

@@ -545,6 +545,9 @@ void DemSolver::compute_forces(Real dt) {
 CFDDEM_HOT_CLONES
 void DemSolver::step(Real dt) {
   if (par_.frozen) return;
+  ++occupancy_.steps;
+  occupancy_.owned += static_cast<double>(p_.n_owned());
+  occupancy_.ghosts += static_cast<double>(p_.n_ghost());
   {
     profile::Scope timed(profile::Phase::DemForces);
     compute_forces(dt);

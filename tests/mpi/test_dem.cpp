@@ -2,7 +2,10 @@
 // and 4 ranks, with the collisions placed on the boundary between rank boxes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 
 #include "cfddem/core/log.hpp"
 #include "cfddem/io/particle_file.hpp"
@@ -687,4 +690,57 @@ TEST(Dem, MetisPartitionRunRestartsBitwise) {
     const auto a = balance_rows("out/pile_full"), b = balance_rows("out/pile_resumed");
     EXPECT_EQ(a, b);
   }
+}
+
+// ranks.csv, the per-rank table (docs/output.md): one row a rank; the owned particles' means over the
+// sub-steps add up to the pile's 300 spheres, the cells to the grid's; no phase takes longer than the run;
+// on one rank no phase sends or receives a message, on several the halo's refreshes do (the pile's ranks
+// share faces) and every rank holds ghosts.
+TEST(Dem, RankTableAddsUpToTheRun) {
+  app::Simulation sim(PETSC_COMM_WORLD, pile("metis", "out/pile_ranks", 0.1), app::RunOptions{true, false, ""});
+  sim.run();
+  int size = 1;
+  MPI_Comm_size(PETSC_COMM_WORLD, &size);
+  if (test::rank_of(PETSC_COMM_WORLD) != 0) return;
+  std::FILE* f = std::fopen("out/pile_ranks/ranks.csv", "r");
+  ASSERT_TRUE(f);
+  char line[8192];
+  ASSERT_TRUE(std::fgets(line, sizeof line, f));
+  std::vector<std::string> names;
+  for (char* c = std::strtok(line, ",\n"); c; c = std::strtok(nullptr, ",\n")) names.emplace_back(c);
+  ASSERT_GE(names.size(), 7u);
+  EXPECT_EQ(names[0], "rank");
+  auto col = [&](const std::string& n) { return std::find(names.begin(), names.end(), n) - names.begin(); };
+  std::vector<std::vector<double>> rows;
+  while (std::fgets(line, sizeof line, f)) {
+    std::vector<double> r;
+    for (char* c = std::strtok(line, ",\n"); c; c = std::strtok(nullptr, ",\n")) r.push_back(std::atof(c));
+    ASSERT_EQ(r.size(), names.size());
+    rows.push_back(r);
+  }
+  std::fclose(f);
+  ASSERT_EQ(rows.size(), static_cast<size_t>(size));
+  double particles = 0, cells = 0;
+  for (size_t r = 0; r < rows.size(); ++r) {
+    EXPECT_EQ(rows[r][0], static_cast<double>(r));
+    particles += rows[r][col("particles")];
+    cells += rows[r][col("cells")];
+    EXPECT_EQ(rows[r][col("steps")], 100);  // 0.1 s of 1 ms steps
+    EXPECT_GT(rows[r][col("dem_steps")], 100);
+    for (size_t k = 0; k < names.size(); ++k) {
+      const std::string& n = names[k];
+      if (n.size() > 2 && n.compare(n.size() - 2, 2, "_s") == 0 && n != "wall_s") {
+        EXPECT_LE(rows[r][k], rows[r][col("wall_s")] * (1 + 1e-9)) << n;
+      }
+      if (n.find("_messages") != std::string::npos && size == 1) {
+        EXPECT_EQ(rows[r][k], 0) << n;
+      }
+    }
+    if (size > 1) {
+      EXPECT_GT(rows[r][col("halo_messages")], 0);
+      EXPECT_GT(rows[r][col("ghosts")], 0);
+    }
+  }
+  EXPECT_NEAR(particles, 300, 1e-5);  // the table has 9 digits
+  EXPECT_EQ(cells, 6 * 3 * 12);
 }

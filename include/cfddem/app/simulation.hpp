@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "cfddem/core/profile.hpp"
 #include "cfddem/core/run_state.hpp"
 #include "cfddem/coupling/coupler.hpp"
 #include "cfddem/dem/dem_solver.hpp"
@@ -84,6 +85,14 @@ class Simulation {
   RunState state() const;      // the run's small state for a checkpoint (rank 0 holds the series' lengths)
   void restore(const RunState& s);
   void write_checkpoint();     // collective
+  // This rank's phase times and traffic (ranks.csv's phases) and DEM occupancy so far.
+  struct RankCounts {
+    profile::Counts phase[9];
+    dem::DemSolver::Occupancy occupancy;
+  };
+  RankCounts rank_counts() const;
+  // Collective: output.directory/ranks.csv, each rank's figures since `from` (docs/output.md).
+  void write_rank_table(const RankCounts& from, const RunSummary& sum) const;
 };
 
 }  // namespace cfddem::app

@@ -36,6 +36,18 @@ PetscLogEvent event(Phase p);
 PetscLogStage time_stage();
 // This rank's time in phase p so far, in the time-loop stage [s].
 double seconds(Phase p);
+// This rank's time and MPI traffic in phase p so far, in the time-loop stage, as PETSc's logging counts it:
+// every point-to-point message sent or received (PETSc's own and cfddem's, whose MPI calls PETSc's headers
+// wrap for its counters), their bytes, and the reductions.
+struct Counts {
+  double seconds = 0, messages = 0, bytes = 0, reductions = 0;
+  Counts operator-(const Counts& o) const {
+    return {seconds - o.seconds, messages - o.messages, bytes - o.bytes, reductions - o.reductions};
+  }
+};
+Counts counts(Phase p);
+// The phase's name as its log event has it ("Deposit", "DemForces", ...).
+const char* name(Phase p);
 
 class Scope {
  public:

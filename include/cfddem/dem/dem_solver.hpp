@@ -95,6 +95,13 @@ class DemSolver {
   // docs/parallel.md). The arrays hold one value per bin of g.
   void add_bin_work(const comm::BinGrid& g, Real alpha, std::vector<double>& work, std::vector<double>& particles) const;
   long long rebuilds() const { return rebuilds_; }
+  // This rank's particles summed over the sub-steps taken so far (at the start of each): owned and ghosts,
+  // for their means over a run (the per-rank table, ranks.csv).
+  struct Occupancy {
+    long long steps = 0;
+    double owned = 0, ghosts = 0;
+  };
+  const Occupancy& occupancy() const { return occupancy_; }
   Real skin() const { return skin_; }
   size_t bytes() const;  // memory held by the particle arrays and lists on this rank
 
@@ -182,6 +189,7 @@ class DemSolver {
   std::vector<Vec3> ws_;
   std::array<Real, 6> wall_pos_{};
   long long rebuilds_ = 0, removed_ = 0, migrated_ = 0;
+  Occupancy occupancy_;
   Vec3 wall_impulse_{0, 0, 0};  // this rank's part of DemStats::wall_impulse
 };
 
