@@ -135,6 +135,12 @@ cfd_test(bubble_cases_current COMMAND ${_python} ${PROJECT_SOURCE_DIR}/tools/bub
 # every bubble case can run: preparations pass --check at 2 ranks, injections from the bed they read
 cfd_test(bubble_cases_valid COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_bubble_cases.py ${MPIEXEC_EXECUTABLE}
                                     ${_cfddem} ${PROJECT_SOURCE_DIR}/cases/bubble PROPERTIES PROCESSORS 2 TIMEOUT 600)
+# The 3-D jet bed (cases/jet_3d, the weak-scaling base) is what tools/jet3d_case.py writes, and sets up at 2
+# ranks with its 200,000 particles on a 3-D grid.
+cfd_test(jet_3d_case_current COMMAND ${_python} ${PROJECT_SOURCE_DIR}/tools/jet3d_case.py --check)
+cfd_test(jet_3d_sets_up_np2 COMMAND ${_expect} 0 "particles: 200000"
+                                    ${_mpirun} 2 ${_preflags} ${_cfddem} --check ${PROJECT_SOURCE_DIR}/cases/jet_3d/jet_3d.yaml
+         PROPERTIES PROCESSORS 2)
 cfd_test(output_xdmf_readback COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_output.py ${_cfddem} .)
 
 # The log: the time step reported when it changes by more than a factor 1.5, the summary of the steps by

@@ -94,6 +94,50 @@ def column_parts(cuts, n):
     return np.tile(col, n[1] * n[2])
 
 
+def bed_state(case, snap, synthesise=None, alpha=0.1):
+    """The particles and the work in every cell of a bed: (cells n, particles per cell, work per cell, label),
+    cells x fastest. From a snapshot of a run of case, or with synthesise (a case) a bed of that case's
+    particles on its grid made from the snapshot's solids fraction and contacts (the module's docstring)."""
+    lo, size, n, _ = grid_of(case)
+    with h5py.File(snap, "r") as f:
+        t = float(f.attrs["time"])
+        x = np.array(f["particles/position"])
+        d = np.array(f["particles/diameter"]).ravel()
+        eps = np.array(f["eps"])  # (nz, ny, nx)
+    contacts = contacts_per_particle(x, d)
+    label = f"{os.path.basename(os.path.dirname(os.path.abspath(snap)))} t = {t:.2f} s"
+    if synthesise:
+        flo, fsize, fn, count = grid_of(synthesise)
+        # the coarse cell of every fine cell centre
+        centres = [flo[k] + (np.arange(fn[k]) + 0.5) * fsize[k] / fn[k] for k in range(3)]
+        ci = [np.clip(np.floor((centres[k] - lo[k]) / (size[k] / n[k])).astype(int), 0, n[k] - 1) for k in range(3)]
+        phi = 1 - eps[np.ix_(ci[2], ci[1], ci[0])]
+        coarse = bins_of(x, lo, size, n)
+        cpp = np.bincount(coarse, weights=contacts, minlength=np.prod(n)) / np.maximum(
+            np.bincount(coarse, minlength=np.prod(n)), 1)
+        cpp = cpp.reshape(n[2], n[1], n[0])[np.ix_(ci[2], ci[1], ci[0])]
+        particles = (phi / phi.sum() * count).ravel()
+        work = particles * (1 + alpha * cpp.ravel())
+        return fn, particles, work, f"{label}, as {count:,} particles on {fn[0]} x {fn[1]} x {fn[2]} cells"
+    b = bins_of(x, lo, size, n)
+    particles = np.bincount(b, minlength=np.prod(n)).astype(float)
+    work = np.bincount(b, weights=1 + alpha * contacts, minlength=np.prod(n))
+    return n, particles, work, f"{label}, {len(x):,} particles, {contacts.mean():.2f} contacts each"
+
+
+def metis_parts(partition, n, particles, work, p):
+    """The METIS partition of the cells (cfddem_partition), one part a cell."""
+    with tempfile.TemporaryDirectory() as tmp:
+        binf = os.path.join(tmp, "bins.txt")
+        with open(binf, "w") as f:
+            f.write(f"{n[0]} {n[1]} {n[2]}\n")
+            for w, q in zip(work, particles):
+                f.write(f"{w:.6g} {q:.6g}\n")
+        out = os.path.join(tmp, "part.txt")
+        subprocess.run([partition, binf, str(p), out], check=True, stdout=subprocess.DEVNULL)
+        return np.loadtxt(out, dtype=int)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("case")
@@ -104,58 +148,23 @@ def main():
     ap.add_argument("--partition", default=os.path.join(os.path.dirname(__file__), "..", "build", "cfddem_partition"))
     a = ap.parse_args()
     ranks = [int(r) for r in a.ranks.split(",")]
-    lo, size, n, _ = grid_of(a.case)
     print(f"| state | ranks | x slabs: particles, work | x cuts by work: particles, work | METIS: particles, work |")
     print("|---|---|---|---|---|")
     for snap in a.snapshots:
-        with h5py.File(snap, "r") as f:
-            t = float(f.attrs["time"])
-            x = np.array(f["particles/position"])
-            d = np.array(f["particles/diameter"]).ravel()
-            eps = np.array(f["eps"])  # (nz, ny, nx)
-        contacts = contacts_per_particle(x, d)
-        label = f"{os.path.basename(os.path.dirname(os.path.abspath(snap)))} t = {t:.2f} s"
-        if a.synthesise:
-            flo, fsize, fn, count = grid_of(a.synthesise)
-            # the coarse cell of every fine cell centre
-            centres = [flo[k] + (np.arange(fn[k]) + 0.5) * fsize[k] / fn[k] for k in range(3)]
-            ci = [np.clip(np.floor((centres[k] - lo[k]) / (size[k] / n[k])).astype(int), 0, n[k] - 1) for k in range(3)]
-            phi = 1 - eps[np.ix_(ci[2], ci[1], ci[0])]
-            coarse = bins_of(x, lo, size, n)
-            cpp = np.bincount(coarse, weights=contacts, minlength=np.prod(n)) / np.maximum(
-                np.bincount(coarse, minlength=np.prod(n)), 1)
-            cpp = cpp.reshape(n[2], n[1], n[0])[np.ix_(ci[2], ci[1], ci[0])]
-            particles = (phi / phi.sum() * count).ravel()
-            work = particles * (1 + a.alpha * cpp.ravel())
-            gn = fn
-            label = f"{label}, as {count:,} particles on {fn[0]} x {fn[1]} x {fn[2]} cells"
-        else:
-            b = bins_of(x, lo, size, n)
-            particles = np.bincount(b, minlength=np.prod(n)).astype(float)
-            work = np.bincount(b, weights=1 + a.alpha * contacts, minlength=np.prod(n))
-            gn = n
-            label = f"{label}, {len(x):,} particles, {contacts.mean():.2f} contacts each"
+        gn, particles, work, label = bed_state(a.case, snap, a.synthesise, a.alpha)
         col_w = work.reshape(gn[2], gn[1], gn[0]).sum(axis=(0, 1))
-        with tempfile.TemporaryDirectory() as tmp:
-            binf = os.path.join(tmp, "bins.txt")
-            with open(binf, "w") as f:
-                f.write(f"{gn[0]} {gn[1]} {gn[2]}\n")
-                for w, p in zip(work, particles):
-                    f.write(f"{w:.6g} {p:.6g}\n")
-            for p in ranks:
-                cells = []
-                for cuts in (slab_cuts(gn[0], p) if p <= gn[0] else None,
-                             work_cuts(col_w, p) if p <= gn[0] else None):
-                    if cuts is None:
-                        cells.append("-")
-                        continue
-                    part = column_parts(cuts, gn)
-                    cells.append(f"{max_over_mean(part, particles, p):.2f}, {max_over_mean(part, work, p):.2f}")
-                out = os.path.join(tmp, "part.txt")
-                subprocess.run([a.partition, binf, str(p), out], check=True, stdout=subprocess.DEVNULL)
-                part = np.loadtxt(out, dtype=int)
-                cells.append(f"{max_over_mean(part, particles, p):.3f}, {max_over_mean(part, work, p):.3f}")
-                print(f"| {label} | {p} | " + " | ".join(cells) + " |")
+        for p in ranks:
+            cells = []
+            for cuts in (slab_cuts(gn[0], p) if p <= gn[0] else None,
+                         work_cuts(col_w, p) if p <= gn[0] else None):
+                if cuts is None:
+                    cells.append("-")
+                    continue
+                part = column_parts(cuts, gn)
+                cells.append(f"{max_over_mean(part, particles, p):.2f}, {max_over_mean(part, work, p):.2f}")
+            part = metis_parts(a.partition, gn, particles, work, p)
+            cells.append(f"{max_over_mean(part, particles, p):.3f}, {max_over_mean(part, work, p):.3f}")
+            print(f"| {label} | {p} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

@@ -617,12 +617,16 @@ constexpr std::pair<profile::Phase, const char*> kRankPhases[] = {
     {profile::Phase::Deposit, "deposit"},     {profile::Phase::Gas, "gas"},         {profile::Phase::Pressure, "pressure"},
     {profile::Phase::Exchange, "exchange"},   {profile::Phase::DEM, "dem"},         {profile::Phase::DemForces, "contact_loop"},
     {profile::Phase::Halo, "halo"},           {profile::Phase::Rebuild, "rebuild"}, {profile::Phase::Migration, "migration"}};
+// and PETSc's own events inside the pressure phase: the Krylov solves and the preconditioner's set-ups
+constexpr std::pair<const char*, const char*> kRankPetscEvents[] = {{"KSPSolve", "ksp_solve"}, {"PCSetUp", "pc_setup"}};
 }  // namespace
 
 Simulation::RankCounts Simulation::rank_counts() const {
   RankCounts c;
-  static_assert(std::size(kRankPhases) == std::size(c.phase));
+  static_assert(std::size(kRankPhases) + std::size(kRankPetscEvents) == std::size(c.phase));
   for (size_t k = 0; k < std::size(kRankPhases); ++k) c.phase[k] = profile::counts(kRankPhases[k].first);
+  for (size_t k = 0; k < std::size(kRankPetscEvents); ++k)
+    c.phase[std::size(kRankPhases) + k] = profile::counts(kRankPetscEvents[k].first);
   if (dem_) c.occupancy = dem_->occupancy();
   return c;
 }
@@ -638,9 +642,10 @@ void Simulation::write_rank_table(const RankCounts& from, const RunSummary& sum)
           static_cast<double>(box.hi[2] - box.lo[2]),
       (now.occupancy.owned - from.occupancy.owned) * per, (now.occupancy.ghosts - from.occupancy.ghosts) * per,
       static_cast<double>(sum.steps), static_cast<double>(substeps), sum.wall_seconds};
-  for (size_t k = 0; k < std::size(kRankPhases); ++k) {
+  for (size_t k = 0; k < std::size(now.phase); ++k) {
     const profile::Counts d = now.phase[k] - from.phase[k];
-    const std::string p = kRankPhases[k].second;
+    const std::string p =
+        k < std::size(kRankPhases) ? kRankPhases[k].second : kRankPetscEvents[k - std::size(kRankPhases)].second;
     for (const char* q : {"_s", "_messages", "_bytes", "_reductions"}) names.push_back(p + q);
     values.insert(values.end(), {d.seconds, d.messages, d.bytes, d.reductions});
   }

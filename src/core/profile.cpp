@@ -49,10 +49,20 @@ PetscLogStage time_stage() {
 
 double seconds(Phase p) { return counts(p).seconds; }
 
-Counts counts(Phase p) {
+namespace {
+Counts counts_of(PetscLogEvent e) {
   PetscEventPerfInfo info{};
-  CFD_PETSC(PetscLogEventGetPerfInfo(time_stage(), event(p), &info));
+  CFD_PETSC(PetscLogEventGetPerfInfo(time_stage(), e, &info));
   return {info.time, info.numMessages, info.messageLength, info.numReductions};
+}
+}  // namespace
+
+Counts counts(Phase p) { return counts_of(event(p)); }
+
+Counts counts(const char* petsc_event) {
+  PetscLogEvent e = -1;
+  CFD_PETSC(PetscLogEventGetId(petsc_event, &e));
+  return e >= 0 ? counts_of(e) : Counts{};
 }
 
 const char* name(Phase p) { return kNames[static_cast<size_t>(p)]; }

@@ -73,7 +73,8 @@ int find_components(const grid::Grid& g, const std::vector<char>& mask, std::vec
 }
 
 namespace {
-constexpr int kStat = 7;  // label, volume, gas volume, gas volume x T, volume x x, volume x z, touches the top
+// label, volume, gas volume, gas volume x T, volume x x, volume x z, touches the top, volume x y
+constexpr int kStat = 8;
 }
 
 BubbleMonitor::BubbleMonitor(gas::GasSolver& gas, const config::CaseConfig& cfg, const RunState* resume)
@@ -93,7 +94,8 @@ BubbleMonitor::BubbleMonitor(gas::GasSolver& gas, const config::CaseConfig& cfg,
   if (rank != 0) return;
   f_ = open_series(path_,
                    "time_s,components,bubble_cells,bubble_area_m2,d_eff_m,T_bubble_K,x_bubble_m,z_bubble_m,Tp_max_K,"
-                   "heat_to_particles_W,E_in_J,E_out_J,E_walls_J,E_gas_J,E_particles_J,closure_J\n", resume);
+                   "heat_to_particles_W,E_in_J,E_out_J,E_walls_J,E_gas_J,E_particles_J,closure_J,bubble_volume_m3,"
+                   "y_bubble_m\n", resume);
 }
 
 void BubbleMonitor::save(RunState& state) const {
@@ -144,6 +146,7 @@ void BubbleMonitor::record(Real t, const ParticleHeat& p) {
     s[4] += V * g.centre(0, c[0]);
     s[5] += V * g.centre(2, c[2]);
     if (c[2] == g.cells()[2] - 1) s[6] = 1;
+    s[7] += V * g.centre(1, c[1]);
   });
   std::vector<double> send;
   for (auto& [l, s] : mine) send.insert(send.end(), s.begin(), s.end());
@@ -171,6 +174,7 @@ void BubbleMonitor::record(Real t, const ParticleHeat& p) {
     if (s.empty()) s.assign(kStat, 0.0);
     for (int k = 1; k < 6; ++k) s[k] += all[i + k];
     s[6] = std::max(s[6], all[i + 6]);
+    s[7] += all[i + 7];
   }
   const std::vector<double>* best = nullptr;
   int components = 0;
@@ -180,10 +184,15 @@ void BubbleMonitor::record(Real t, const ParticleHeat& p) {
     if (!best || s[1] > (*best)[1]) best = &s;
   }
   const Real nan = std::numeric_limits<Real>::quiet_NaN();
+  // A pseudo-2-D bed (one cell across y): the bubble's area is its volume over the depth, d_eff the
+  // diameter of the circle of that area; a 3-D bed: d_eff the diameter of the sphere of its volume (and
+  // no area).
+  const bool pseudo_2d = g.cells()[1] == 1;
   const Real depth = g.size()[1];
-  const Real vol = best ? (*best)[1] : 0, area = vol / depth;
-  const Real d_eff = std::sqrt(4 * area / M_PI);
+  const Real vol = best ? (*best)[1] : 0, area = pseudo_2d ? vol / depth : nan;
+  const Real d_eff = pseudo_2d ? std::sqrt(4 * area / M_PI) : std::cbrt(6 * vol / M_PI);
   const Real Tb = best ? (*best)[3] / (*best)[2] : nan, xb = best ? (*best)[4] / vol : nan, zb = best ? (*best)[5] / vol : nan;
+  const Real yb = best ? (*best)[7] / vol : nan;
   // Enthalpy relative to T_r: cp F T_f - cp T_r F.
   const Real e_in = sum_.inlet_heat - cp * t_ref_ * sum_.inlet_mass;
   const Real e_out = -(sum_.outlet_heat - cp * t_ref_ * sum_.outlet_mass);
@@ -193,9 +202,9 @@ void BubbleMonitor::record(Real t, const ParticleHeat& p) {
     first_ = false;
   }
   const Real closure = stored - stored0_ - (e_in - e_out + sum_.wall_heat);
-  std::fprintf(f_, "%.6e,%d,%lld,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.9e,%.9e,%.9e,%.9e,%.9e,%.6e\n", t, components,
-               static_cast<long long>(std::llround(vol / V)), area, d_eff, Tb, xb, zb, p.t_max, p.heat_rate, e_in,
-               e_out, sum_.wall_heat, stored_gas, p.stored, closure);
+  std::fprintf(f_, "%.6e,%d,%lld,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.9e,%.9e,%.9e,%.9e,%.9e,%.6e,%.6e,%.6e\n", t,
+               components, static_cast<long long>(std::llround(vol / V)), area, d_eff, Tb, xb, zb, p.t_max, p.heat_rate,
+               e_in, e_out, sum_.wall_heat, stored_gas, p.stored, closure, vol, yb);
   std::fflush(f_);
 }
 

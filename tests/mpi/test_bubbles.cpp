@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <sstream>
 
@@ -140,7 +142,7 @@ output:
     std::vector<double> v;
     std::stringstream ss(line);
     for (std::string x; std::getline(ss, x, ',');) v.push_back(std::stod(x));
-    ASSERT_EQ(v.size(), 16u);
+    ASSERT_EQ(v.size(), 18u);
     ++rows;
     worst = std::max(worst, std::fabs(v[15]));  // closure_J
     e_in_last = v[10];                          // E_in_J
@@ -153,4 +155,86 @@ output:
   EXPECT_LT(worst, 3e-4 * e_in_last);
   EXPECT_GT(tp_max, 300);  // the particles took heat
   EXPECT_LT(tp_max, 700);
+}
+
+namespace {
+
+// One row of bubbles.csv after a single record of a gas-fraction field with a void (eps 1) where inside(x)
+// holds and a bed (eps 0.5) elsewhere, the top layer of cells free (the freeboard); and the number of cells
+// whose centres are inside, counted here. Returns the row's values.
+std::vector<double> record_void(const std::string& cells, const std::function<bool(const Vec3&)>& inside,
+                                long long& n_inside) {
+  const std::string dir = "out/test_bubbles_void";
+  auto cfg = test::make_case("domain: {size: [1, 1, 1]}\ngrid: {cells: " + cells +
+                             "}\ntime: {end: 1}\noutput: {directory: " + dir + ", bubbles: {interval: 1}}\n");
+  app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
+  gas::GasSolver& gas = sim.gas();
+  const grid::Grid& g = gas.grid();
+  n_inside = 0;
+  {
+    grid::Array3 eps(g.da(), gas.eps().g);
+    grid::for_box(g.owned(), [&](const Int3& c) {
+      const Vec3 x{g.centre(0, c[0]), g.centre(1, c[1]), g.centre(2, c[2])};
+      const bool in = inside(x);
+      n_inside += in;
+      eps.at(c) = c[2] == g.cells()[2] - 1 || in ? 1.0 : 0.5;
+    });
+  }
+  CFD_MPI(MPI_Allreduce(MPI_IN_PLACE, &n_inside, 1, MPI_LONG_LONG, MPI_SUM, g.comm()));
+  gas.eps().update_ghosts(g.da());
+  std::filesystem::create_directories(dir);
+  {
+    diag::BubbleMonitor mon(gas, cfg);
+    mon.record(0, diag::ParticleHeat{});
+  }
+  std::vector<double> v;
+  if (test::rank_of(g.comm()) == 0) {
+    std::ifstream in(dir + "/bubbles.csv");
+    std::string header, row;
+    std::getline(in, header);
+    std::getline(in, row);
+    std::stringstream ss(row);
+    for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
+    EXPECT_EQ(v.size(), 18u) << header;
+  }
+  return v;
+}
+
+}  // namespace
+
+// A spherical void of radius 0.3 m on a 3-D grid of 24^3 cells: d_eff is the diameter of the sphere of the
+// bubble's volume, (6V/pi)^(1/3) for V the volume of the cells whose centres are inside (exactly), and
+// within 1.5 % of the sphere's own 0.6 m (the cells' staircase); the centroid is the sphere's centre. On a
+// pseudo-2-D grid (24 x 1 x 24) a disc of radius 0.3 m gives the paper's sqrt(4A/pi), A = V/D.
+TEST(Bubbles, EffectiveDiameterIsTheSphereOfTheVolumeIn3DAndTheCircleOfTheAreaIn2D) {
+  const Vec3 c0{0.5, 0.5, 0.45};
+  const Real R = 0.3, h = 1.0 / 24;
+  long long n = 0;
+  const auto v3 = record_void("[24, 24, 24]", [&](const Vec3& x) {
+    return (x[0] - c0[0]) * (x[0] - c0[0]) + (x[1] - c0[1]) * (x[1] - c0[1]) + (x[2] - c0[2]) * (x[2] - c0[2]) < R * R;
+  }, n);
+  if (test::rank_of(PETSC_COMM_WORLD) == 0) {
+    ASSERT_EQ(v3.size(), 18u);
+    EXPECT_EQ(v3[1], 1);                       // components: the void (the freeboard not counted)
+    EXPECT_EQ(v3[2], static_cast<double>(n));  // bubble_cells
+    EXPECT_TRUE(std::isnan(v3[3]));            // no area in 3-D
+    EXPECT_NEAR(v3[4], std::cbrt(6 * n * h * h * h / M_PI), 1e-6 * v3[4]);
+    EXPECT_NEAR(v3[4], 2 * R, 0.015 * 2 * R);  // measured 0.2 %
+    EXPECT_NEAR(v3[16], n * h * h * h, 1e-6 * v3[16]);  // bubble_volume_m3
+    EXPECT_NEAR(v3[6], c0[0], 1e-9);                    // x, z, y of the centroid
+    EXPECT_NEAR(v3[7], c0[2], 0.5 * h);
+    EXPECT_NEAR(v3[17], c0[1], 1e-9);
+    std::printf("  3-D void of d = %.3f m: %lld cells, d_eff %.4f m\n", 2 * R, n, v3[4]);
+  }
+  const auto v2 = record_void("[24, 1, 24]", [&](const Vec3& x) {
+    return (x[0] - c0[0]) * (x[0] - c0[0]) + (x[2] - c0[2]) * (x[2] - c0[2]) < R * R;
+  }, n);
+  if (test::rank_of(PETSC_COMM_WORLD) == 0) {
+    ASSERT_EQ(v2.size(), 18u);
+    const double area = n * h * h;  // V / D: cells of h x 1 x h over the depth 1
+    EXPECT_NEAR(v2[3], area, 1e-6 * area);
+    EXPECT_NEAR(v2[4], std::sqrt(4 * area / M_PI), 1e-6 * v2[4]);
+    EXPECT_NEAR(v2[4], 2 * R, 0.015 * 2 * R);  // measured 0.9 %
+    std::printf("  pseudo-2-D disc of d = %.3f m: %lld cells, d_eff %.4f m\n", 2 * R, n, v2[4]);
+  }
 }

@@ -87,7 +87,7 @@ class Simulation {
   void write_checkpoint();     // collective
   // This rank's phase times and traffic (ranks.csv's phases) and DEM occupancy so far.
   struct RankCounts {
-    profile::Counts phase[9];
+    profile::Counts phase[11];  // cfddem's phases, then PETSc's KSPSolve and PCSetUp
     dem::DemSolver::Occupancy occupancy;
   };
   RankCounts rank_counts() const;
