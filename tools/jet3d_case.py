@@ -5,13 +5,13 @@ central square nozzle, the weak-scaling base. Writes the case to stdout or to --
   tools/jet3d_case.py [--particles N] [--out FILE] [--end T] [--directory DIR]
   tools/jet3d_case.py --check           (cases/jet_3d/jet_3d.yaml is what the script writes by default)
 
-The bed is a simple cubic lattice of n x n x 80 spheres of 2 mm at 2.1 mm spacing (solids fraction 0.45),
-n = round(sqrt(N / 80)), so N = 200,000 gives 50 x 50 x 80 on a 0.105 m square section; the cells are
-about 3.5 mm, a multiple of 8 along each edge (32 x 32 x 104 of 3.28 mm for 200,000; the section grows
-with N at about the same cells per particle, so a run with N = 25,000 P particles at P ranks has about the
-same work per rank: weak scaling). Air at 300 K flows in at the 2 mm bed's background velocity (1.1 m/s)
-and, from t = 0, at 700 K through a central square nozzle of 4 x 4 cells (1.31 cm; the paper's is 1.4 cm)
-at the paper's 17.55 kg/m^2 s (Table 2). The lattice is not a settled bed:
+The bed is a simple cubic lattice of n x n x 80 spheres of 2 mm at 2.1 mm spacing (solids fraction 0.45)
+in a square section of whole cells of 3.28 mm, a multiple of 4 along each edge, as many as hold about
+sqrt(N / 80) columns: N = 200,000 gives 50 x 50 x 80 on 32 x 32 x 104 cells (10.5 cm). The section grows
+with N at about the same cells a particle, so a run of about 25,000 P particles at P ranks has about the
+same work a rank (within about 10 %): weak scaling. Air at 300 K flows in at the 2 mm bed's background
+velocity (1.1 m/s) and, from t = 0, at 700 K through a central square nozzle of 4 x 4 cells (1.31 cm;
+the paper's is 1.4 cm) at the paper's 17.55 kg/m^2 s (Table 2). The lattice is not a settled bed:
 the background flow and the jet stir it at once, and the jet's void is detected as the bubble (3-D: d_eff
 is the diameter of the sphere of its volume, docs/output.md). A benchmark base, not a study case: for a
 study, settle a random bed first as the bubble cases do (cases/bubble/README.md).
@@ -23,18 +23,20 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT = os.path.join(HERE, "..", "cases", "jet_3d", "jet_3d.yaml")
-D, SPACING, LAYERS, CELL, HEIGHT = 0.002, 0.0021, 80, 0.0035, 0.35
+D, SPACING, LAYERS, H, NZ = 0.002, 0.0021, 80, 0.105 / 32, 104
 
 
 def case(particles=200000, end=0.02, directory="out/jet_3d"):
-    n = max(4, round(math.sqrt(particles / LAYERS)))
-    width = n * SPACING
-    # cells of about CELL, as many along each edge as a multiple of 8 (the pressure multigrid then has 4
-    # levels or more; 30 cells would leave it 2, with a costly coarse solve)
-    cells = max(8, 8 * round(width / CELL / 8))
-    h = width / cells
+    # Cells of a fixed H (3.28 mm), a multiple of 4 along each edge of the section (the pressure multigrid
+    # then has 3 levels or more; 30 cells would leave it 2, with a costly coarse solve), as many as hold
+    # about sqrt(N / 80) lattice columns; the lattice fills the section. The cells a particle, and so the
+    # work a rank in a weak-scaling series, stay about the same (within about 10 % from N = 25,000 up).
+    cells = max(8, 4 * round(math.sqrt(particles / LAYERS) * SPACING / H / 4))
+    h = H
+    width = cells * h
+    n = int(math.floor(width / SPACING + 1e-9))
     off = (width - n * SPACING) / 2 + SPACING / 2  # the lattice in the middle of the section
-    nz = max(8, 8 * round(HEIGHT / h / 8))
+    nz = NZ
     height = nz * h
     c = width / 2
     nozzle = 2 * h  # half the nozzle: 4 x 4 cells in the middle (the paper's 1.4 cm: here 1.31 cm)

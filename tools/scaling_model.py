@@ -6,8 +6,8 @@
         [--latency S --per-byte S --allreduce S] [--partition build/cfddem_partition] [--plot OUT.png]
 
 The time of a flow step at P ranks is the slowest rank's compute in each phase plus its messages:
-    T(P) = max_r [g c_r + q_r (d + x + e) (1 + k ghosts_r / n_r)] + L_direct
-           + sum_phases [m_r(P) (latency + b_r(P) per_byte) + reductions log2(P) allreduce]
+    T(P) = max_r g c_r + max_r q_r (d + x + e) (1 + k ghosts_r / q_r) + L_direct
+           + max_r sum_phases [m_r(P) / 2 (latency + b_r(P) per_byte) + reductions log2(P) allreduce]
   - costs measured at 1 rank (--measured DIR, a tools/scaling directory with a 1-rank and a 2-rank run
     of a case; the run of median wall per step): g the gas per cell per step without the linear solver
     (--gas-measured: from another case, e.g. the target's grid), d, x, e the DEM, deposit and exchange
@@ -18,8 +18,8 @@ The time of a flow step at P ranks is the slowest rank's compute in each phase p
     snapshot's solids fraction, as tools/balance_report.py does) split two ways: x slabs (the DMDA's split
     of the bubble cases) and METIS (cfddem_partition); k = 1/2: a ghost costs half an owned particle in
     the contact loop (its pairs with the rank's own particles);
-  - ghosts_r: the particles within the halo width (the largest diameter plus the skin, 1.5 d) of another
-    rank's cells; m_r(P): per phase, the 2-rank run's messages per step per neighbour times the rank's
+  - ghosts_r: the particles within the halo width (the largest diameter plus the skin) of another rank's
+    cells, a cell next to another rank's counting that fraction of a cell's width of its particles; m_r(P): per phase, the 2-rank run's messages per step per neighbour times the rank's
     neighbours (ranks whose cells touch its own), b_r their mean bytes (the halo's in proportion to ghosts);
     reductions per step per phase as counted at 2 ranks, each costing the measured 2-rank allreduce times
     log2(P) (a tree);
@@ -64,11 +64,14 @@ def costs(one, two):
     r = one[0]
     s = r["steps"]
     lin = (r.get("ksp_solve_s", 0) + r.get("pc_setup_s", 0)) / s
-    c = {"cells": r["cells"], "particles": r["particles"], "substeps": r["dem_steps"] / s,
+    g1 = r["gas_s"] / s
+    g2 = max(x["gas_s"] for x in two) / two[0]["steps"]
+    c = {"cells": r["cells"], "gas_cells": r["cells"], "particles": r["particles"], "substeps": r["dem_steps"] / s,
+         "gas_1": g1, "gas_serial": min(1.0, max(0.0, 2 * g2 / g1 - 1)),
          "gas_per_cell": (r["gas_s"] / s - lin) / r["cells"], "linear": lin, "linear_per_cell": lin / r["cells"],
          "wall_1": r["wall_s"] / s}
     for p in ("deposit", "exchange", "dem"):
-        c[p + "_per_particle"] = r[p + "_s"] / s / r["particles"]
+        c[p + "_per_particle"] = r[p + "_s"] / s / r["particles"] if r["particles"] > 0 else 0.0
     s2 = two[0]["steps"]
     c["traffic"] = {}
     for p in PHASES:  # each 2-rank rank has one neighbour: its messages are the per-neighbour count
@@ -115,27 +118,35 @@ def neighbours_and_ghosts(part, n, particles, reach):
     return [len(s) for s in nbrs], ghosts
 
 
-def predict(c, machine, cells, work, particles_r, ghosts, nbrs, p, direct):
+def predict(c, machine, cells, work, particles_r, ghosts, nbrs, gas_nbrs, p, direct, gas_measured=False):
     """The model's step time at p ranks and its parts (compute, linear solver, messages)."""
     mean_pp = sum(particles_r) / len(particles_r)
     per_particle = c["dem_per_particle"] + c["deposit_per_particle"] + c["exchange_per_particle"]
     # a rank's particle work: its share of the total work times the total particles (work is relative)
     total_w, total_p = sum(work), sum(particles_r)
-    comp = []
+    # the phases wait for one another (each ends in a reduction or an exchange): the gas's slowest rank plus
+    # the particles' slowest rank (on METIS not the same ranks)
+    gas, part = [], []
     for r in range(p):
         q = work[r] / total_w * total_p
-        lin = 0.0 if direct else c["linear_per_cell"] * cells[r]
-        comp.append(c["gas_per_cell"] * cells[r] + lin + q * per_particle * (1 + 0.5 * ghosts[r] / max(q, 1)))
-    compute = max(comp)
+        gas.append(c["gas_per_cell"] * cells[r] + (0.0 if direct else c["linear_per_cell"] * cells[r]))
+        part.append(q * per_particle * (1 + 0.5 * ghosts[r] / max(q, 1)))
     linear = c["linear"] if direct else 0.0
+    if gas_measured:  # the gas as it scaled from 1 to 2 ranks: a serial fraction s (Amdahl), the rest by cells
+        g1 = c["gas_1"] * sum(cells) / c["gas_cells"]
+        gas = [g1 * (c["gas_serial"] + (1 - c["gas_serial"]) * cells[r] / (sum(cells) / p) / p) for r in range(p)]
+        linear = 0.0
+    compute = max(gas) + max(part)
     msg = 0.0
     if p > 1:
         for r in range(p):
             t = 0.0
             for ph, (m, b, red) in c["traffic"].items():
-                scale = ghosts[r] / max(c["ghosts_2"], 1) if ph == "dem" else 1.0
-                mm = m * nbrs[r]
-                bb = b * nbrs[r] * (scale / max(nbrs[r], 1) if ph == "dem" else 1.0)
+                # the gas talks to its DMDA neighbours, the particle phases to their partition's; the
+                # halo's bytes go with the ghosts
+                k = gas_nbrs[r] if ph == "gas" else nbrs[r]
+                mm = m * k
+                bb = b * ghosts[r] / max(c["ghosts_2"], 1) if ph == "dem" else b * k
                 # each message is counted at both ends; a rank sends and receives its share at once
                 t += mm / 2 * machine["latency"] + bb / 2 * machine["per_byte"]
                 t += red * machine["allreduce"] * math.log2(p)
@@ -182,7 +193,7 @@ def main():
     c = costs(one, two)
     if a.gas_measured:  # the gas's costs and traffic from another case's runs (e.g. the target's grid)
         gc = costs(median_run(a.gas_measured, 1), median_run(a.gas_measured, 2))
-        for k in ("gas_per_cell", "linear", "linear_per_cell"):
+        for k in ("gas_per_cell", "linear", "linear_per_cell", "gas_1", "gas_serial", "gas_cells"):
             c[k] = gc[k]
         c["traffic"]["gas"] = gc["traffic"]["gas"]
     target = yaml.safe_load(open(a.synthesise or a.case))
@@ -196,7 +207,8 @@ def main():
         with h5py.File(a.snapshot, "r") as f:
             d = float(np.max(f["particles/diameter"]))
     h = target["domain"]["size"][0] / n[0]
-    reach = 1.5 * d / h  # the halo width in cells
+    skin = target.get("particles", {}).get("skin", 0) or 0.1 * d  # cfddem's default: a tenth of d
+    reach = (d + skin) / h  # the halo width (the largest diameter plus the skin) in cells
     # the pressure solver cfddem picks (gas/pressure.hpp): direct on grids one cell across of at most 12,000 cells
     direct = (n[1] == 1 or n[0] == 1 or n[2] == 1) and ncells <= 12000
     scale_p = particles.sum() / c["particles"]
@@ -213,9 +225,10 @@ def main():
           f"cells; modelled 1-rank step {t1 * 1e3:.1f} ms\n")
     ranks = [int(x) for x in a.ranks.split(",")]
     rows = []
+    print(f"the gas from 1 to 2 ranks (measured): serial fraction {c['gas_serial']:.2f}\n")
     print("| ranks | split | work max/mean | ghosts a rank (mean) | neighbours (max) | step [ms] | compute | "
-          "linear solver | messages | efficiency |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "linear solver | messages | efficiency | efficiency, the gas as measured 1 -> 2 |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for p in ranks:
         for method in ("slabs", "metis"):
             if method == "slabs":
@@ -226,16 +239,27 @@ def main():
                 if p > ncells:
                     continue
                 part = metis_parts(a.partition, n, particles, work, p)
-            cells_r = np.bincount(column_parts(slab_cuts(n[0], p), n) if p <= n[0] else part, minlength=p)
+            # the gas's cells a rank: its DMDA split, x slabs; past one column a rank a 2-D split (grid.ranks
+            # [n_x, 1, n_z]) taken as even
+            cells_r = (np.bincount(column_parts(slab_cuts(n[0], p), n), minlength=p) if p <= n[0]
+                       else np.full(p, ncells / p))
             work_r = np.bincount(part, weights=work, minlength=p)
             part_r = np.bincount(part, weights=particles, minlength=p)
             nb, gh = neighbours_and_ghosts(part, n, particles, reach)
-            t, comp, lin, msg, _ = predict(c, machine, list(cells_r), list(work_r), list(part_r), list(gh), nb, p,
-                                           direct)
-            eff = t1 / (p * t)
-            rows.append((p, method, eff))
+            if p <= n[0]:
+                gas_nb, _ = neighbours_and_ghosts(column_parts(slab_cuts(n[0], p), n), n, particles, reach)
+            else:
+                gas_nb = [8] * p  # a 2-D split: 8 neighbours (faces and corners) inside
+            t, comp, lin, msg, _ = predict(c, machine, list(cells_r), list(work_r), list(part_r), list(gh), nb, gas_nb,
+                                           p, direct)
+            tm, _, _, _, _ = predict(c, machine, list(cells_r), list(work_r), list(part_r), list(gh), nb, gas_nb,
+                                     p, direct, gas_measured=True)
+            t1m = c["gas_1"] * ncells / c["gas_cells"] + particles.sum() * (
+                c["dem_per_particle"] + c["deposit_per_particle"] + c["exchange_per_particle"])
+            eff, eff_m = t1 / (p * t), t1m / (p * tm)
+            rows.append((p, method, eff, eff_m))
             print(f"| {p} | {method} | {work_r.max() / work_r.mean():.3f} | {gh.mean():.0f} | {max(nb)} | {t * 1e3:.3f} | "
-                  f"{comp * 1e3:.3f} | {lin * 1e3:.3f} | {msg * 1e3:.3f} | {eff:.3f} |")
+                  f"{comp * 1e3:.3f} | {lin * 1e3:.3f} | {msg * 1e3:.3f} | {eff:.3f} | {eff_m:.3f} |")
     # the check against the measured 2-rank run of the measured case itself
     if not a.synthesise:
         e2 = c["wall_1"] / (2 * c["wall_2"])
@@ -259,10 +283,12 @@ def main():
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         fig, ax = plt.subplots(figsize=(6, 4))
-        for method, style in (("slabs", "b-o"), ("metis", "r-s")):
-            pr = [(p, e) for p, m, e in rows if m == method]
+        for method, style in (("slabs", "b"), ("metis", "r")):
+            pr = [(p, e) for p, m, e, _ in rows if m == method]
+            pm = [(p, e) for p, m, _, e in rows if m == method]
             if pr:
-                ax.semilogx(*zip(*pr), style, label=method)
+                ax.semilogx(*zip(*pr), style + "-o", label=f"{method}, the gas by its cells")
+                ax.semilogx(*zip(*pm), style + "--s", label=f"{method}, the gas as measured 1 -> 2")
         ax.set_xlabel("ranks")
         ax.set_ylabel("predicted strong-scaling efficiency")
         ax.set_ylim(0, 1.05)
