@@ -17,7 +17,7 @@
 #SBATCH --nodes=1
 #SBATCH --ntasks=64                   # the largest rank count; set to the node's cores
 #SBATCH --cpus-per-task=1
-#SBATCH --time=04:00:00               # the 1 mm run at 1 rank alone is ~1.2 s a step, ~1 h for 0.01 s
+#SBATCH --time=02:00:00               # 1 mm at 1 rank: ~0.63 s a step (tools/scaling_model.py), ~10 min for 0.01 s
 #SBATCH --output=cfddem-strong-%j.out
 set -euo pipefail
 cd "$SLURM_SUBMIT_DIR"

@@ -65,6 +65,4 @@ Counts counts(const char* petsc_event) {
   return e >= 0 ? counts_of(e) : Counts{};
 }
 
-const char* name(Phase p) { return kNames[static_cast<size_t>(p)]; }
-
 }  // namespace cfddem::profile

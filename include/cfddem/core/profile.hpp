@@ -48,8 +48,6 @@ struct Counts {
 Counts counts(Phase p);
 // The same for a PETSc event by name ("KSPSolve", "PCSetUp"); zero when PETSc has not registered it.
 Counts counts(const char* petsc_event);
-// The phase's name as its log event has it ("Deposit", "DemForces", ...).
-const char* name(Phase p);
 
 class Scope {
  public:
