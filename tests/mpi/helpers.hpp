@@ -13,7 +13,7 @@
 namespace cfddem::test {
 
 // CFDDEM_TEST_PARTITION=metis (the ctests mpi_<suite>_metis_np<N>, issue 16): the suites run with the
-// particles on their METIS partition (docs/parallel.md, "Balancing the particles") instead of the gas's
+// particles on their METIS partition (docs/parallel.md, "Running on the partition") instead of the gas's
 // rank boxes: the simulations through make_case, the DEM worlds through make_dem (dem_helpers.hpp).
 inline bool metis_partition() {
   const char* v = std::getenv("CFDDEM_TEST_PARTITION");
