@@ -66,7 +66,7 @@ def costs(one, two):
     lin = (r.get("ksp_solve_s", 0) + r.get("pc_setup_s", 0)) / s
     g1 = r["gas_s"] / s
     g2 = max(x["gas_s"] for x in two) / two[0]["steps"]
-    c = {"cells": r["cells"], "gas_cells": r["cells"], "particles": r["particles"], "substeps": r["dem_steps"] / s,
+    c = {"cells": r["cells"], "gas_cells": r["cells"], "particles": r["particles"],
          "gas_1": g1, "gas_serial": min(1.0, max(0.0, 2 * g2 / g1 - 1)),
          "gas_per_cell": (r["gas_s"] / s - lin) / r["cells"], "linear": lin, "linear_per_cell": lin / r["cells"],
          "wall_1": r["wall_s"] / s}
@@ -120,7 +120,6 @@ def neighbours_and_ghosts(part, n, particles, reach):
 
 def predict(c, machine, cells, work, particles_r, ghosts, nbrs, gas_nbrs, p, direct, gas_measured=False):
     """The model's step time at p ranks and its parts (compute, linear solver, messages)."""
-    mean_pp = sum(particles_r) / len(particles_r)
     per_particle = c["dem_per_particle"] + c["deposit_per_particle"] + c["exchange_per_particle"]
     # a rank's particle work: its share of the total work times the total particles (work is relative)
     total_w, total_p = sum(work), sum(particles_r)
@@ -151,7 +150,7 @@ def predict(c, machine, cells, work, particles_r, ghosts, nbrs, gas_nbrs, p, dir
                 t += mm / 2 * machine["latency"] + bb / 2 * machine["per_byte"]
                 t += red * machine["allreduce"] * math.log2(p)
             msg = max(msg, t)
-    return compute + linear + msg, compute, linear, msg, mean_pp
+    return compute + linear + msg, compute, linear, msg
 
 
 def read_mpi(path):
@@ -215,6 +214,9 @@ def main():
     # the target's 1-rank step from the measured unit costs
     t1 = (c["gas_per_cell"] * ncells + (c["linear"] if direct else c["linear_per_cell"] * ncells)
           + particles.sum() * (c["dem_per_particle"] + c["deposit_per_particle"] + c["exchange_per_particle"]))
+    # the same with the gas's measured 1-rank step scaled to the target's cells (the last column's reference)
+    t1m = c["gas_1"] * ncells / c["gas_cells"] + particles.sum() * (
+        c["dem_per_particle"] + c["deposit_per_particle"] + c["exchange_per_particle"])
     print(f"# {label}\n")
     print(f"measured at 1 rank ({a.measured}): {c['wall_1'] * 1e3:.2f} ms a step, of it gas {c['gas_per_cell'] * 1e9:.0f} ns "
           f"a cell, linear solver {c['linear'] * 1e3:.2f} ms ({'direct' if direct else 'per cell'}), particles "
@@ -250,12 +252,10 @@ def main():
                 gas_nb, _ = neighbours_and_ghosts(column_parts(slab_cuts(n[0], p), n), n, particles, reach)
             else:
                 gas_nb = [8] * p  # a 2-D split: 8 neighbours (faces and corners) inside
-            t, comp, lin, msg, _ = predict(c, machine, list(cells_r), list(work_r), list(part_r), list(gh), nb, gas_nb,
+            t, comp, lin, msg = predict(c, machine, list(cells_r), list(work_r), list(part_r), list(gh), nb, gas_nb,
                                            p, direct)
-            tm, _, _, _, _ = predict(c, machine, list(cells_r), list(work_r), list(part_r), list(gh), nb, gas_nb,
-                                     p, direct, gas_measured=True)
-            t1m = c["gas_1"] * ncells / c["gas_cells"] + particles.sum() * (
-                c["dem_per_particle"] + c["deposit_per_particle"] + c["exchange_per_particle"])
+            tm = predict(c, machine, list(cells_r), list(work_r), list(part_r), list(gh), nb, gas_nb,
+                                     p, direct, gas_measured=True)[0]
             eff, eff_m = t1 / (p * t), t1m / (p * tm)
             rows.append((p, method, eff, eff_m))
             print(f"| {p} | {method} | {work_r.max() / work_r.mean():.3f} | {gh.mean():.0f} | {max(nb)} | {t * 1e3:.3f} | "
