@@ -123,23 +123,24 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
   MPI_Comm_size(g.comm(), &size);
   levels_ = mg_levels(g);
   // A small grid one cell across (a pseudo-2-D bed: 30 x 50, 60 x 150 cells) is cheapest to solve directly:
-  // each rank factors the whole operator (nested-dissection LU)
-  // once per flow step, and CG then converges in one iteration in every outer iteration. Measured with
-  // tools/bench (docs/benchmarks.md): at 9,000 cells the step costs 0.58x PCMG's on 2 ranks, at 36,000 cells
-  // about the same, and on 3-D grids of 4,000 cells already 2-8x more; hence the limit.
+  // each rank factors the whole operator once per flow step, and CG then converges in one iteration in
+  // every outer iteration. Measured with tools/bench (docs/benchmarks.md): at 9,000 cells the step cost
+  // 0.58x PCMG's on 2 ranks with LU, at 36,000 cells about the same, and on 3-D grids of 4,000 cells
+  // already 2-8x more; hence the limit. The operator is SPD, so Cholesky (nested dissection), which on
+  // 60 x 150 cells factors in 0.40-0.57x the time of LU and solves in 0.6-0.9x (docs/parallel.md, "Scaling").
   const Int3& n = g.cells();
   const bool one_across = n[0] == 1 || n[1] == 1 || n[2] == 1;
   direct_ = !singular && one_across && g.global_cells() <= kDirectMaxCells;
   if (direct_) {
-    PC lu = pc;
+    PC factor = pc;
     if (size > 1) {
       CFD_PETSC(PCSetType(pc, PCREDUNDANT));
       KSP inner;
       CFD_PETSC(PCRedundantGetKSP(pc, &inner));
-      CFD_PETSC(KSPGetPC(inner, &lu));
+      CFD_PETSC(KSPGetPC(inner, &factor));
     }
-    CFD_PETSC(PCSetType(lu, PCLU));
-    CFD_PETSC(PCFactorSetMatOrderingType(lu, MATORDERINGND));
+    CFD_PETSC(PCSetType(factor, PCCHOLESKY));
+    CFD_PETSC(PCFactorSetMatOrderingType(factor, MATORDERINGND));
   } else if (levels_ >= 2) {
     CFD_PETSC(PCSetType(pc, PCMG));
     CFD_PETSC(PCMGSetLevels(pc, levels_, nullptr));
@@ -189,7 +190,8 @@ std::string PressureSolver::describe() const {
   CFD_PETSC(KSPGetPC(ksp_, &pc));
   PCType type;
   CFD_PETSC(PCGetType(pc, &type));
-  if (direct_ && (std::string(type) == PCREDUNDANT || std::string(type) == PCLU)) return "direct (LU, nested dissection)";
+  if (direct_ && (std::string(type) == PCREDUNDANT || std::string(type) == PCCHOLESKY))
+    return "direct (Cholesky, nested dissection)";
   if (std::string(type) == PCMG) return format("multigrid, %d levels", static_cast<int>(levels_));
   return type;  // GAMG, or what -pc_type asked for
 }

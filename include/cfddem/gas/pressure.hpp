@@ -1,7 +1,7 @@
 // The pressure-correction system: a 7-point SPD operator on the pressure DMDA, solved with KSP.
 // Default: CG with PCMG (V-cycles, cell-centred trilinear prolongation, Galerkin coarse operators,
 // Chebyshev-Jacobi smoothing), levels chosen from the grid's divisibility; on a grid one cell across of at
-// most kDirectMaxCells cells, CG with a direct LU factorisation (PCREDUNDANT in parallel). Everything can
+// most kDirectMaxCells cells, CG with a direct Cholesky factorisation (PCREDUNDANT in parallel). Everything can
 // be overridden with PETSc options (-ksp_type, -pc_type, -mg_levels_*).
 #pragma once
 #include <petscksp.h>
@@ -28,7 +28,7 @@ class PressureSolver {
   // Returns the iteration count; throws on divergence.
   Int solve(bool reuse_pc = false);
   Int levels() const { return levels_; }
-  // The preconditioner in use, for the run's header: "direct (LU, nested dissection)", "multigrid, N levels",
+  // The preconditioner in use, for the run's header: "direct (Cholesky, nested dissection)", "multigrid, N levels",
   // or PETSc's name of the type chosen with -pc_type.
   std::string describe() const;
   static constexpr long long kDirectMaxCells = 12000;
