@@ -1,6 +1,7 @@
 #include "cfddem/gas/pressure.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include "cfddem/core/log.hpp"
@@ -8,33 +9,62 @@
 namespace cfddem::gas {
 
 namespace {
-// Number of multigrid levels the cell grid allows: each coarsening halves every direction with more than
-// one cell; stop when a direction becomes odd, smaller than 4 cells, or smaller than its rank count.
-Int mg_levels(const grid::Grid& g) {
+// One level of the multigrid hierarchy: cells per direction and each rank's share along each direction.
+struct Layout {
+  Int3 n;
+  std::vector<PetscInt> l[3];
+};
+
+// A coarser level halves every direction of more than one cell, rounding up: coarse cell I holds fine cells
+// 2I and 2I + 1 (the last coarse cell of an odd direction only 2I), and belongs to the rank that owns fine
+// cell 2I. Returns false where that is not possible: a direction of fewer than 8 cells (a level keeps at
+// least 4 across; a closed 4^3 box solved on 2^3 coarse cells kept its mass to 5e-14, not 2e-14), a periodic
+// direction of odd size, or a rank left with fewer than 2 coarse cells along a split direction.
+bool coarsen(const Layout& f, const bool periodic[3], Layout& c) {
+  bool any = false;
+  for (int d = 0; d < 3; ++d) {
+    if (f.n[d] == 1) {
+      c.n[d] = 1;
+      c.l[d] = f.l[d];
+      continue;
+    }
+    any = true;
+    if (f.n[d] < 8 || (periodic[d] && f.n[d] % 2 != 0)) return false;
+    c.n[d] = (f.n[d] + 1) / 2;
+    c.l[d].clear();
+    PetscInt start = 0, cstart = 0;
+    for (const PetscInt m : f.l[d]) {
+      const PetscInt cend = (start + m + 1) / 2;  // ceil(end / 2): coarse cells I with 2I < end
+      if (cend - cstart < 2) return false;
+      c.l[d].push_back(cend - cstart);
+      start += m;
+      cstart = cend;
+    }
+  }
+  return any;
+}
+
+// The hierarchy the pressure DMDA allows, finest first.
+std::vector<Layout> mg_layouts(const grid::Grid& g) {
   PetscInt procs[3];
+  const PetscInt* l[3];
   CFD_PETSC(DMDAGetInfo(g.pda(), nullptr, nullptr, nullptr, nullptr, &procs[0], &procs[1], &procs[2], nullptr,
                         nullptr, nullptr, nullptr, nullptr, nullptr));
-  Int3 n = g.cells();
-  Int levels = 1;
-  for (;;) {
-    bool ok = true, any = false;
-    for (int d = 0; d < 3; ++d) {
-      if (g.cells()[d] == 1) continue;
-      any = true;
-      if (n[d] % 2 != 0 || n[d] / 2 < 4 || n[d] / 2 < 2 * procs[d]) ok = false;
-    }
-    if (!ok || !any) break;
-    for (int d = 0; d < 3; ++d)
-      if (g.cells()[d] > 1) n[d] /= 2;
-    ++levels;
-  }
+  CFD_PETSC(DMDAGetOwnershipRanges(g.pda(), &l[0], &l[1], &l[2]));
+  const bool periodic[3] = {g.periodic(0), g.periodic(1), g.periodic(2)};
+  std::vector<Layout> levels(1);
+  levels[0].n = g.cells();
+  for (int d = 0; d < 3; ++d) levels[0].l[d].assign(l[d], l[d] + procs[d]);
+  for (Layout c; coarsen(levels.back(), periodic, c);) levels.push_back(c);
   return levels;
 }
 
-// Cell-centred trilinear prolongation from coarse DMDA dc to fine DMDA df (each direction refined by 2 or
-// not at all). A fine cell takes 3/4 of its parent and 1/4 of the parent's neighbour on its side, per
-// direction; at a non-periodic boundary it takes its parent alone. With restriction P^T and Galerkin coarse
-// operators this is h-independent for the cell-centred Laplacian, which Q0 (piecewise constant) is not.
+// Cell-centred linear prolongation from coarse DMDA dc to fine DMDA df, a tensor product of 1-D stencils
+// (each direction refined as coarsen() lays out, or not at all). A fine cell takes its parent and the
+// parent's neighbour on its side, weighted linearly between their centres (3/4 and 1/4 where both coarse
+// cells are whole); at a non-periodic boundary, or at the centre of a coarse cell of one fine cell, its
+// parent alone. With restriction P^T and Galerkin coarse operators this is h-independent for the
+// cell-centred Laplacian, which Q0 (piecewise constant) is not.
 Mat cell_centred_prolongation(DM dc, DM df) {
   PetscInt nc[3], nf[3];
   DMBoundaryType bt[3];
@@ -43,7 +73,7 @@ Mat cell_centred_prolongation(DM dc, DM df) {
   CFD_PETSC(DMDAGetInfo(df, nullptr, &nf[0], &nf[1], &nf[2], nullptr, nullptr, nullptr, nullptr, nullptr, &bt[0],
                         &bt[1], &bt[2], nullptr));
   for (int d = 0; d < 3; ++d)
-    if (nf[d] != nc[d] && nf[d] != 2 * nc[d])
+    if (nf[d] != nc[d] && (nf[d] + 1) / 2 != nc[d])
       throw Error(format("pressure multigrid: level sizes %d and %d are not a factor 2 apart",
                          static_cast<int>(nf[d]), static_cast<int>(nc[d])));
   const grid::DmdaOwners coarse(dc), fine(df);
@@ -58,25 +88,26 @@ Mat cell_centred_prolongation(DM dc, DM df) {
   Mat P;
   CFD_PETSC(MatCreateAIJ(PetscObjectComm(reinterpret_cast<PetscObject>(df)), ml, mc, PETSC_DETERMINE,
                          PETSC_DETERMINE, 8, nullptr, 8, nullptr, &P));
-  // 1-D stencil: up to two coarse indices and weights for fine index i in direction d.
+  // 1-D stencil: up to two coarse indices and weights for fine index i in direction d. Positions in units
+  // of fine cells: fine cell i is centred at i + 1/2, coarse cell I at the middle of the fine cells it holds.
+  auto centre = [&](int d, PetscInt I) { return 2 * I + 1 < nf[d] ? 2.0 * I + 1 : 2.0 * I + 0.5; };
   auto stencil = [&](int d, PetscInt i, PetscInt idx[2], PetscScalar w[2]) -> int {
-    if (nf[d] == nc[d]) {
-      idx[0] = i;
-      w[0] = 1;
-      return 1;
-    }
-    const PetscInt I = i / 2, J = I + (i % 2 == 0 ? -1 : 1);
-    idx[0] = I;
+    idx[0] = nf[d] == nc[d] ? i : i / 2;
+    w[0] = 1;
+    if (nf[d] == nc[d]) return 1;
+    const double x = i + 0.5, X = centre(d, idx[0]);
+    if (x == X) return 1;
+    const PetscInt J = idx[0] + (x < X ? -1 : 1);
     if (J >= 0 && J < nc[d]) {
       idx[1] = J;
-    } else if (bt[d] == DM_BOUNDARY_PERIODIC) {
+    } else if (bt[d] == DM_BOUNDARY_PERIODIC) {  // periodic directions are even: uniform weights
       idx[1] = (J + nc[d]) % nc[d];
     } else {
-      w[0] = 1;
       return 1;
     }
-    w[0] = 0.75;
-    w[1] = 0.25;
+    const double XJ = J >= 0 && J < nc[d] ? centre(d, J) : X + (x < X ? -2.0 : 2.0);
+    w[1] = std::abs(x - X) / std::abs(XJ - X);
+    w[0] = 1 - w[1];
     return 2;
   };
   for (PetscInt k = zs; k < zs + zm; ++k)
@@ -121,38 +152,54 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
   CFD_PETSC(KSPGetPC(ksp_, &pc));
   int size = 1;
   MPI_Comm_size(g.comm(), &size);
-  levels_ = mg_levels(g);
+  const std::vector<Layout> layouts = mg_layouts(g);
+  levels_ = static_cast<Int>(layouts.size());
   // A small grid one cell across (a pseudo-2-D bed: 30 x 50, 60 x 150 cells) is cheapest to solve directly:
-  // each rank factors the whole operator once per flow step, and CG then converges in one iteration in
-  // every outer iteration. Measured with tools/bench (docs/benchmarks.md): at 9,000 cells the step cost
-  // 0.58x PCMG's on 2 ranks with LU, at 36,000 cells about the same, and on 3-D grids of 4,000 cells
-  // already 2-8x more; hence the limit. The operator is SPD, so Cholesky (nested dissection), which on
-  // 60 x 150 cells factors in 0.40-0.57x the time of LU and solves in 0.6-0.9x (docs/parallel.md, "Scaling").
+  // each rank factors the whole operator (nested-dissection LU)
+  // once per flow step, and CG then converges in one iteration in every outer iteration. Measured with
+  // tools/bench (docs/benchmarks.md): at 9,000 cells the step costs 0.58x PCMG's on 2 ranks, at 36,000 cells
+  // about the same, and on 3-D grids of 4,000 cells already 2-8x more; hence the limit. Cholesky factors
+  // 60 x 150 cells in half LU's time but was not taken: docs/parallel.md, "The pressure solve at more ranks".
   const Int3& n = g.cells();
   const bool one_across = n[0] == 1 || n[1] == 1 || n[2] == 1;
   direct_ = !singular && one_across && g.global_cells() <= kDirectMaxCells;
   if (direct_) {
-    PC factor = pc;
+    PC lu = pc;
     if (size > 1) {
       CFD_PETSC(PCSetType(pc, PCREDUNDANT));
       KSP inner;
       CFD_PETSC(PCRedundantGetKSP(pc, &inner));
-      CFD_PETSC(KSPGetPC(inner, &factor));
+      CFD_PETSC(KSPGetPC(inner, &lu));
     }
-    CFD_PETSC(PCSetType(factor, PCCHOLESKY));
-    CFD_PETSC(PCFactorSetMatOrderingType(factor, MATORDERINGND));
+    CFD_PETSC(PCSetType(lu, PCLU));
+    CFD_PETSC(PCFactorSetMatOrderingType(lu, MATORDERINGND));
   } else if (levels_ >= 2) {
     CFD_PETSC(PCSetType(pc, PCMG));
     CFD_PETSC(PCMGSetLevels(pc, levels_, nullptr));
-    CFD_PETSC(PCMGSetGalerkin(pc, PC_MG_GALERKIN_BOTH));
-    // The hierarchy is algebraic: coarse DMDAs only lay out the cells, the interpolation is ours.
+    CFD_PETSC(PCMGSetGalerkin(pc, PC_MG_GALERKIN_NONE));  // galerkin_operators() makes them
+    // The hierarchy is algebraic: coarse DMDAs only lay out the cells, the interpolation is ours. PCMG
+    // counts levels from the coarsest (0), layouts from the finest.
     std::vector<DM> dms(levels_);
     dms[levels_ - 1] = pda;
-    for (Int l = levels_ - 1; l > 0; --l) CFD_PETSC(DMCoarsen(dms[l], g.comm(), &dms[l - 1]));
+    DMBoundaryType bt[3];
+    CFD_PETSC(DMDAGetInfo(pda, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr,
+                          &bt[0], &bt[1], &bt[2], nullptr));
+    for (Int l = levels_ - 2; l >= 0; --l) {
+      const Layout& c = layouts[levels_ - 1 - l];
+      CFD_PETSC(DMDACreate3d(g.comm(), bt[0], bt[1], bt[2], DMDA_STENCIL_STAR, c.n[0], c.n[1], c.n[2],
+                             static_cast<PetscInt>(c.l[0].size()), static_cast<PetscInt>(c.l[1].size()),
+                             static_cast<PetscInt>(c.l[2].size()), 1, 1, c.l[0].data(), c.l[1].data(),
+                             c.l[2].data(), &dms[l]));
+      CFD_PETSC(DMSetUp(dms[l]));
+    }
+    P_.assign(levels_, nullptr);
+    R_.assign(levels_, nullptr);
+    AP_.assign(levels_, nullptr);
+    coarse_.assign(levels_, nullptr);
     for (Int l = levels_ - 1; l > 0; --l) {
-      Mat P = cell_centred_prolongation(dms[l - 1], dms[l]);
-      CFD_PETSC(PCMGSetInterpolation(pc, l, P));
-      CFD_PETSC(MatDestroy(&P));
+      P_[l] = cell_centred_prolongation(dms[l - 1], dms[l]);
+      CFD_PETSC(PCMGSetInterpolation(pc, l, P_[l]));
+      CFD_PETSC(MatTranspose(P_[l], MAT_INITIAL_MATRIX, &R_[l]));
     }
     for (Int l = 0; l < levels_ - 1; ++l) CFD_PETSC(DMDestroy(&dms[l]));
     // Smoother: PETSc's default Chebyshev, preconditioned by Jacobi rather than SOR; measured 2.2x faster
@@ -173,15 +220,18 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
     CFD_PETSC(MatNullSpaceCreate(g.comm(), PETSC_TRUE, 0, nullptr, &nullspace_));
     CFD_PETSC(MatSetNullSpace(A_, nullspace_));
   }
-  // The Galerkin coarse operators (and GAMG's): PETSc's default parallel PtAP adds the contributions of
-  // other ranks in the order their messages arrive, so that with more than one neighbour per rank (a 2 x 2
-  // split and up) two runs of a case differ in the last bits, and a restart could not be bitwise. The
-  // all-at-once algorithm sums in a fixed order (measured bitwise run to run at 4 and 6 ranks). PETSc takes
-  // the choice only from its options database, so solve() puts it there while the preconditioner is set
-  // up, unless the user gave -matptap_via (the serial product knows no allatonce: one rank goes without).
+  // GAMG's coarse operators: PETSc's default parallel PtAP adds the contributions of other ranks in the
+  // order their messages arrive, so that where a coarse row takes contributions from more than one other
+  // rank (the corners of a 2 x 2 split and up, or smoothed aggregates wider than a thin slab) two runs of a
+  // case differ in the last bits, and a restart could not be bitwise. The all-at-once algorithm sums in a
+  // fixed order (measured bitwise run to run at 4 and 6 ranks) but costs 7-9x as much on 2 ranks
+  // (docs/parallel.md, "Scaling"). PETSc takes the choice only from its options database, so solve() puts
+  // it there while the preconditioner is set up, unless the user gave -matptap_via (the serial product
+  // knows no allatonce: one rank goes without). The multigrid's own operators need none of it
+  // (galerkin_operators()).
   PetscBool user = PETSC_FALSE;
   CFD_PETSC(PetscOptionsHasName(nullptr, nullptr, "-matptap_via", &user));
-  ptap_in_order_ = size > 1 && !user;
+  ptap_in_order_ = size > 1 && !user && !direct_;
   CFD_PETSC(KSPSetFromOptions(ksp_));
 }
 
@@ -190,13 +240,14 @@ std::string PressureSolver::describe() const {
   CFD_PETSC(KSPGetPC(ksp_, &pc));
   PCType type;
   CFD_PETSC(PCGetType(pc, &type));
-  if (direct_ && (std::string(type) == PCREDUNDANT || std::string(type) == PCCHOLESKY))
-    return "direct (Cholesky, nested dissection)";
+  if (direct_ && (std::string(type) == PCREDUNDANT || std::string(type) == PCLU)) return "direct (LU, nested dissection)";
   if (std::string(type) == PCMG) return format("multigrid, %d levels", static_cast<int>(levels_));
   return type;  // GAMG, or what -pc_type asked for
 }
 
 PressureSolver::~PressureSolver() {
+  for (auto* v : {&P_, &R_, &AP_, &coarse_})
+    for (Mat& m : *v) MatDestroy(&m);
   MatNullSpaceDestroy(&nullspace_);
   KSPDestroy(&ksp_);
   VecDestroy(&x_);
@@ -222,6 +273,28 @@ class ScopedOption {
 };
 }  // namespace
 
+// The coarse operators A_{l-1} = R_l (A_l P_l), as two row-by-row products: each rank forms its own rows
+// from copies of the other ranks' rows it needs, so every entry is summed in the same order on any split
+// and in every run (PETSc's parallel PtAP adds other ranks' shares in the order they arrive), and the cost
+// is that of the fast products (docs/parallel.md, "The pressure solve at more ranks").
+void PressureSolver::galerkin_operators() {
+  PC pc;
+  CFD_PETSC(KSPGetPC(ksp_, &pc));
+  PetscBool is_mg;
+  CFD_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(pc), PCMG, &is_mg));
+  if (!is_mg) return;  // another -pc_type given
+  Mat fine = A_;
+  for (Int l = levels_ - 1; l > 0; --l) {
+    const MatReuse reuse = coarse_[l - 1] ? MAT_REUSE_MATRIX : MAT_INITIAL_MATRIX;
+    CFD_PETSC(MatMatMult(fine, P_[l], reuse, PETSC_DEFAULT, &AP_[l]));
+    CFD_PETSC(MatMatMult(R_[l], AP_[l], reuse, PETSC_DEFAULT, &coarse_[l - 1]));
+    KSP smoother;
+    CFD_PETSC(PCMGGetSmoother(pc, l - 1, &smoother));
+    CFD_PETSC(KSPSetOperators(smoother, coarse_[l - 1], coarse_[l - 1]));
+    fine = coarse_[l - 1];
+  }
+}
+
 Int PressureSolver::solve(bool reuse_pc) {
   const double t0 = wall_time();
   const ScopedOption ptap(ptap_in_order_ && !reuse_pc, "-matptap_via", "allatonce");
@@ -230,6 +303,7 @@ Int PressureSolver::solve(bool reuse_pc) {
   if (nullspace_) CFD_PETSC(MatNullSpaceRemove(nullspace_, b_));
   CFD_PETSC(KSPSetOperators(ksp_, A_, A_));
   CFD_PETSC(KSPSetReusePreconditioner(ksp_, reuse_pc ? PETSC_TRUE : PETSC_FALSE));
+  if (!reuse_pc && !P_.empty()) galerkin_operators();
   if (nullspace_ && !reuse_pc) {
     // The Galerkin coarse operator is singular too: solve it in the least-squares sense.
     CFD_PETSC(KSPSetUp(ksp_));

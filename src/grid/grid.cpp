@@ -68,14 +68,13 @@ Grid::Grid(MPI_Comm comm, const config::DomainConfig& dom, const config::GridCon
   ranges_[0].assign(lx, lx + procs_[0]);
   ranges_[1].assign(ly, ly + procs_[1]);
   ranges_[2].assign(lz, lz + procs_[2]);
-  // The pressure operator lives on a star-stencil DMDA with the same ownership and no coordinates; its
-  // coarsening factors lay out the multigrid levels (the interpolation is built in gas/pressure.cpp).
+  // The pressure operator lives on a star-stencil DMDA with the same ownership and no coordinates (the
+  // multigrid levels are laid out in gas/pressure.cpp).
   auto pb = [&](int d) { return periodic_[d] ? DM_BOUNDARY_PERIODIC : DM_BOUNDARY_NONE; };
   CFD_PETSC(DMDACreate3d(comm, pb(0), pb(1), pb(2), DMDA_STENCIL_STAR, n_[0], n_[1], n_[2], procs_[0], procs_[1],
                          procs_[2], 1, 1, lx, ly, lz, &pda_));
   CFD_PETSC(DMSetOptionsPrefix(pda_, "p_"));
-  CFD_PETSC(DMDASetRefinementFactor(pda_, n_[0] > 1 ? 2 : 1, n_[1] > 1 ? 2 : 1, n_[2] > 1 ? 2 : 1));
-  CFD_PETSC(DMSetFromOptions(pda_));  // copies the refinement factors into the coarsening factors
+  CFD_PETSC(DMSetFromOptions(pda_));
   CFD_PETSC(DMSetUp(pda_));
   CFD_PETSC(DMDACreateCompatibleDMDA(da_, 3, &da3_));
   std::vector<Int> fl[3];

@@ -67,6 +67,12 @@ inline int rank_of(MPI_Comm c) {
   return r;
 }
 
+inline int size_of(MPI_Comm c) {
+  int n = 1;
+  MPI_Comm_size(c, &n);
+  return n;
+}
+
 inline app::RunOptions quiet() { return app::RunOptions{false, false, ""}; }
 
 }  // namespace cfddem::test

@@ -17,16 +17,22 @@ struct PoissonResult {
   int iterations;
 };
 
-// -lap p = 3 pi^2 p on the unit cube with p = sin(pi x) cos(pi y) cos(pi z): p = 0 on the x faces
-// (like an outlet), zero normal gradient on the others (like walls). Finite volumes, 7-point stencil.
-PoissonResult solve_poisson(int n) {
-  config::DomainConfig dom{{0, 0, 0}, {1, 1, 1}};
-  config::GridConfig gc{{n, n, n}, {false, false, false}};
+// -lap p = f on a box of n cells of side 1 / n[0] each way, with p = sin(pi x / Lx) cos(pi y / Ly) cos(pi z / Lz)
+// (no y dependence on a grid one cell across, a pseudo-2-D bed): p = 0 on the x faces (like an outlet),
+// zero normal gradient on the others (like walls). Finite volumes, 7-point stencil.
+PoissonResult solve_poisson(const Int3& n, Int* levels = nullptr) {
+  const double h = 1.0 / n[0], pi = M_PI;
+  const double L[3] = {n[0] * h, n[1] * h, n[2] * h};
+  config::DomainConfig dom{{0, 0, 0}, {L[0], L[1], L[2]}};
+  config::GridConfig gc{n, {false, false, false}};
   grid::Grid g(PETSC_COMM_WORLD, dom, gc);
   gas::PressureSolver ps(g, 1e-10, 0, false);
-  const double h = 1.0 / n, pi = M_PI;
+  if (levels) *levels = ps.levels();
+  const double ky = n[1] > 1 ? pi / L[1] : 0;
+  const double k2 = pi * pi / (L[0] * L[0]) + ky * ky + pi * pi / (L[2] * L[2]);
   auto exact = [&](int i, int j, int k) {
-    return std::sin(pi * g.centre(0, i)) * std::cos(pi * g.centre(1, j)) * std::cos(pi * g.centre(2, k));
+    return std::sin(pi * g.centre(0, i) / L[0]) * std::cos(ky * g.centre(1, j)) *
+           std::cos(pi * g.centre(2, k) / L[2]);
   };
   const auto box = g.owned();
   PetscScalar*** b;
@@ -42,7 +48,7 @@ PoissonResult solve_poisson(int n) {
         for (int d = 0; d < 3; ++d)
           for (int s = -1; s <= 1; s += 2) {
             const Int m = c[d] + s;
-            if (m < 0 || m >= n) {
+            if (m < 0 || m >= n[d]) {
               if (d == 0) diag += 2 * h;  // Dirichlet face: A / (h/2) with A = h^2
               continue;
             }
@@ -55,7 +61,7 @@ PoissonResult solve_poisson(int n) {
         cols[0] = row;
         vals[0] = diag;
         CFD_PETSC(MatSetValuesStencil(ps.matrix(), 1, &row, nc, cols, vals, INSERT_VALUES));
-        b[k][j][i] = h * h * h * 3 * pi * pi * exact(i, j, k);
+        b[k][j][i] = h * h * h * k2 * exact(i, j, k);
       }
   CFD_PETSC(DMDAVecRestoreArray(g.pda(), ps.rhs(), &b));
   const int its = ps.solve();
@@ -76,7 +82,7 @@ PoissonResult solve_poisson(int n) {
 TEST(PressureSolver, PoissonSecondOrderAndGridIndependentIterations) {
   const int n[3] = {16, 32, 64};
   PoissonResult r[3];
-  for (int i = 0; i < 3; ++i) r[i] = solve_poisson(n[i]);
+  for (int i = 0; i < 3; ++i) r[i] = solve_poisson({n[i], n[i], n[i]});
   const double order = std::log(r[1].max_error / r[2].max_error) / std::log(2.0);
   if (test::rank_of(PETSC_COMM_WORLD) == 0)
     std::printf("  Poisson: max error %.3e (16^3), %.3e (32^3), %.3e (64^3), order %.2f; CG+MG its %d, %d, %d\n",
@@ -87,4 +93,80 @@ TEST(PressureSolver, PoissonSecondOrderAndGridIndependentIterations) {
   // Multigrid: the count to a 1e-10 reduction stays flat from 16^3 to 64^3 (Q0 prolongation grew by half).
   EXPECT_LE(r[2].iterations, r[0].iterations + 2);
   EXPECT_LE(r[2].iterations, 12);
+}
+
+// Grids whose sizes turn odd on the way down (120 x 1 x 300: 300 -> 150 -> 75 -> 38 -> ...) keep coarsening:
+// a coarse direction of odd size ends in a cell of one fine cell, interpolated linearly between centres. The
+// hierarchy goes down to a few cells a rank (at 1 rank 6 levels, coarsest 4 x 1 x 10 cells), and the
+// iteration count stays that of the even grids above and flat under refinement.
+TEST(PressureSolver, OddSizedLevelsKeepGridIndependentIterations) {
+  const Int3 n[2] = {{120, 1, 300}, {240, 1, 600}};
+  PoissonResult r[2];
+  Int levels[2];
+  for (int i = 0; i < 2; ++i) r[i] = solve_poisson(n[i], &levels[i]);
+  const int size = test::size_of(PETSC_COMM_WORLD);
+  if (test::rank_of(PETSC_COMM_WORLD) == 0)
+    std::printf("  pseudo-2-D Poisson: levels %d, %d; CG+MG its %d, %d; max error %.3e, %.3e\n",
+                static_cast<int>(levels[0]), static_cast<int>(levels[1]), r[0].iterations, r[1].iterations,
+                r[0].max_error, r[1].max_error);
+  EXPECT_EQ(levels[1], levels[0] + 1);
+  if (size == 1) {
+    EXPECT_EQ(levels[0], 6);
+  }
+  // Second order: the error falls by 4 with h halved.
+  EXPECT_NEAR(r[0].max_error / r[1].max_error, 4.0, 0.2);
+  EXPECT_LE(r[1].iterations, r[0].iterations + 2);
+  EXPECT_LE(r[1].iterations, 12);
+}
+
+// The multigrid's Galerkin coarse operators are formed row by row (R (A P)), so two set-ups of the same
+// operator give the same solution to the bit on any split, 2 x 2 at 4 ranks included (a restart depends
+// on it; PETSc's parallel PtAP adds other ranks' shares in the order their messages arrive). The operator
+// has a coefficient varying by orders of magnitude, so a change in summation order shows in the last bits.
+TEST(PressureSolver, SetUpsSolveBitwiseTheSameOnAnySplit) {
+  const int size = test::size_of(PETSC_COMM_WORLD);
+  const Int3 n{80, 1, 320};
+  const Int3 split = size == 4 ? Int3{2, 1, 2} : Int3{size, 1, 1};
+  config::DomainConfig dom{{0, 0, 0}, {n[0] * 1e-3, 1e-3, n[2] * 1e-3}};
+  config::GridConfig gc{n, {false, false, false}, split};
+  grid::Grid g(PETSC_COMM_WORLD, dom, gc);
+  Vec first = nullptr;
+  for (int pass = 0; pass < 2; ++pass) {
+    gas::PressureSolver ps(g, 1e-10, 0, false);
+    ASSERT_GE(ps.levels(), 5);
+    const auto box = g.owned();
+    auto coef = [](Int i, Int k) { return std::exp(3 * std::sin(0.37 * i) * std::cos(0.23 * k)); };
+    PetscScalar*** b;
+    CFD_PETSC(DMDAVecGetArray(g.pda(), ps.rhs(), &b));
+    for (Int k = box.lo[2]; k < box.hi[2]; ++k)
+      for (Int i = box.lo[0]; i < box.hi[0]; ++i) {
+        MatStencil row{k, 0, i, 0}, cols[5];
+        PetscScalar vals[5];
+        int nc = 1;
+        double diag = k == n[2] - 1 ? 2 * coef(i, k) : 0;  // an outlet on top
+        const Int nb[4][2] = {{i - 1, k}, {i + 1, k}, {i, k - 1}, {i, k + 1}};
+        for (const auto& m : nb) {
+          if (m[0] < 0 || m[0] >= n[0] || m[1] < 0 || m[1] >= n[2]) continue;
+          const double c = 0.5 * (coef(i, k) + coef(m[0], m[1]));
+          cols[nc] = MatStencil{m[1], 0, m[0], 0};
+          vals[nc++] = -c;
+          diag += c;
+        }
+        cols[0] = row;
+        vals[0] = diag;
+        CFD_PETSC(MatSetValuesStencil(ps.matrix(), 1, &row, nc, cols, vals, INSERT_VALUES));
+        b[k][0][i] = std::cos(0.05 * i) + 1e-3 * k;
+      }
+    CFD_PETSC(DMDAVecRestoreArray(g.pda(), ps.rhs(), &b));
+    EXPECT_LE(ps.solve(), 40);
+    if (pass == 0) {
+      CFD_PETSC(VecDuplicate(ps.solution(), &first));
+      CFD_PETSC(VecCopy(ps.solution(), first));
+    } else {
+      PetscBool same = PETSC_FALSE;
+      CFD_PETSC(VecEqual(first, ps.solution(), &same));
+      EXPECT_TRUE(same) << "two set-ups of the same operator at " << size << " ranks solved differently";
+    }
+  }
+  VecDestroy(&first);
 }

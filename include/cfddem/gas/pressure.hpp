@@ -1,12 +1,14 @@
 // The pressure-correction system: a 7-point SPD operator on the pressure DMDA, solved with KSP.
-// Default: CG with PCMG (V-cycles, cell-centred trilinear prolongation, Galerkin coarse operators,
-// Chebyshev-Jacobi smoothing), levels chosen from the grid's divisibility; on a grid one cell across of at
-// most kDirectMaxCells cells, CG with a direct Cholesky factorisation (PCREDUNDANT in parallel). Everything can
-// be overridden with PETSc options (-ksp_type, -pc_type, -mg_levels_*).
+// Default: CG with PCMG (V-cycles, cell-centred linear prolongation, Galerkin coarse operators formed as
+// R (A P), Chebyshev-Jacobi smoothing), levels halving every direction down to a few cells a rank; on a
+// grid one cell across of at most kDirectMaxCells cells, CG with a direct LU factorisation
+// (PCREDUNDANT in parallel). Everything can be overridden with PETSc options (-ksp_type, -pc_type,
+// -mg_levels_*).
 #pragma once
 #include <petscksp.h>
 
 #include <string>
+#include <vector>
 
 #include "cfddem/grid/grid.hpp"
 
@@ -28,7 +30,7 @@ class PressureSolver {
   // Returns the iteration count; throws on divergence.
   Int solve(bool reuse_pc = false);
   Int levels() const { return levels_; }
-  // The preconditioner in use, for the run's header: "direct (Cholesky, nested dissection)", "multigrid, N levels",
+  // The preconditioner in use, for the run's header: "direct (LU, nested dissection)", "multigrid, N levels",
   // or PETSc's name of the type chosen with -pc_type.
   std::string describe() const;
   static constexpr long long kDirectMaxCells = 12000;
@@ -36,7 +38,11 @@ class PressureSolver {
 
  private:
   const grid::Grid& g_;
-  bool ptap_in_order_ = false;  // set PETSc's all-at-once PtAP while the preconditioner is set up (see .cpp)
+  bool ptap_in_order_ = false;  // set PETSc's all-at-once PtAP while GAMG is set up (see .cpp)
+  // Multigrid: by PCMG's numbering (0 the coarsest), the interpolation P_[l] from level l - 1 to l, its
+  // transpose R_[l], the product A_l P_[l] in AP_[l], and the Galerkin operator of level l in coarse_[l].
+  std::vector<Mat> P_, R_, AP_, coarse_;
+  void galerkin_operators();
   Mat A_ = nullptr;
   Vec b_ = nullptr, x_ = nullptr;
   KSP ksp_ = nullptr;
