@@ -19,7 +19,11 @@ struct Layout {
 // 2I and 2I + 1 (the last coarse cell of an odd direction only 2I), and belongs to the rank that owns fine
 // cell 2I. Returns false where that is not possible: a direction of fewer than 8 cells (a level keeps at
 // least 4 across; a closed 4^3 box solved on 2^3 coarse cells kept its mass to 5e-14, not 2e-14), a periodic
-// direction of odd size, or a rank left with fewer than 2 coarse cells along a split direction.
+// direction of odd size, a rank left with fewer than 2 coarse cells along a split direction, or a coarse
+// level of fewer than kMinCoarseCells cells (below that a level's smoothing is a few messages a cell more
+// than it saves; the coarsest level is factored on every rank: docs/parallel.md, "The pressure solve at
+// more ranks").
+constexpr long long kMinCoarseCells = 500;
 bool coarsen(const Layout& f, const bool periodic[3], Layout& c) {
   bool any = false;
   for (int d = 0; d < 3; ++d) {
@@ -41,7 +45,7 @@ bool coarsen(const Layout& f, const bool periodic[3], Layout& c) {
       cstart = cend;
     }
   }
-  return any;
+  return any && static_cast<long long>(c.n[0]) * c.n[1] * c.n[2] >= kMinCoarseCells;
 }
 
 // The hierarchy the pressure DMDA allows, finest first.

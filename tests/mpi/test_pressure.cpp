@@ -97,7 +97,7 @@ TEST(PressureSolver, PoissonSecondOrderAndGridIndependentIterations) {
 
 // Grids whose sizes turn odd on the way down (120 x 1 x 300: 300 -> 150 -> 75 -> 38 -> ...) keep coarsening:
 // a coarse direction of odd size ends in a cell of one fine cell, interpolated linearly between centres. The
-// hierarchy goes down to a few cells a rank (at 1 rank 6 levels, coarsest 4 x 1 x 10 cells), and the
+// hierarchy goes down to about 500 cells (at 1 rank 4 levels, coarsest 15 x 1 x 38 cells), and the
 // iteration count stays that of the even grids above and flat under refinement.
 TEST(PressureSolver, OddSizedLevelsKeepGridIndependentIterations) {
   const Int3 n[2] = {{120, 1, 300}, {240, 1, 600}};
@@ -111,7 +111,7 @@ TEST(PressureSolver, OddSizedLevelsKeepGridIndependentIterations) {
                 r[0].max_error, r[1].max_error);
   EXPECT_EQ(levels[1], levels[0] + 1);
   if (size == 1) {
-    EXPECT_EQ(levels[0], 6);
+    EXPECT_EQ(levels[0], 4);
   }
   // Second order: the error falls by 4 with h halved.
   EXPECT_NEAR(r[0].max_error / r[1].max_error, 4.0, 0.2);
@@ -133,7 +133,7 @@ TEST(PressureSolver, SetUpsSolveBitwiseTheSameOnAnySplit) {
   Vec first = nullptr;
   for (int pass = 0; pass < 2; ++pass) {
     gas::PressureSolver ps(g, 1e-10, 0, false);
-    ASSERT_GE(ps.levels(), 5);
+    ASSERT_GE(ps.levels(), 3);
     const auto box = g.owned();
     auto coef = [](Int i, Int k) { return std::exp(3 * std::sin(0.37 * i) * std::cos(0.23 * k)); };
     PetscScalar*** b;
