@@ -116,7 +116,7 @@ TEST(PressureSolver, OddSizedLevelsKeepGridIndependentIterations) {
   // Second order: the error falls by 4 with h halved.
   EXPECT_NEAR(r[0].max_error / r[1].max_error, 4.0, 0.2);
   EXPECT_LE(r[1].iterations, r[0].iterations + 2);
-  EXPECT_LE(r[1].iterations, 12);
+  EXPECT_LE(r[1].iterations, 10);  // 8 measured at 1, 2 and 4 ranks
 }
 
 // The multigrid's Galerkin coarse operators are formed row by row (R (A P)), so two set-ups of the same
