@@ -1,6 +1,6 @@
 // The pressure-correction system: a 7-point SPD operator on the pressure DMDA, solved with KSP.
 // Default: CG with PCMG (V-cycles, cell-centred linear prolongation, Galerkin coarse operators formed as
-// R (A P), Chebyshev-Jacobi smoothing), levels halving every direction down to a few cells a rank; on a
+// R (A P), Chebyshev-Jacobi smoothing), levels halving every direction down to about 500 cells (or 2 a rank); on a
 // grid one cell across of at most kDirectMaxCells cells, CG with a direct LU factorisation
 // (PCREDUNDANT in parallel). Everything can be overridden with PETSc options (-ksp_type, -pc_type,
 // -mg_levels_*).
