@@ -173,7 +173,10 @@ void declare(Section& s, CaseConfig& cfg) {
   time.real("dt_min", cfg.time.dt_min).def(1e-12).gt(0).unit("s").help("a step below this stops the run as broken down");
 
   Section& sol = s.section("solver", "pressure correction and discretisation");
-  sol.real("pressure_rtol", cfg.solver.pressure_rtol).def(1e-8).gt(0).lt(1).help("KSP relative tolerance of the pressure solve");
+  sol.real("pressure_rtol", cfg.solver.pressure_rtol).def(0).ge(0).lt(1)
+      .help("KSP relative tolerance of each pressure solve; 0: 1e-2 for the compressible gas (its outer iterations "
+            "converge the density coupling at about that rate a step, so a tighter solve takes no fewer of them), "
+            "1e-8 for the incompressible (one outer iteration then suffices)");
   sol.real("pressure_atol", cfg.solver.pressure_atol).def(1e-14).ge(0).help("KSP absolute tolerance of the pressure solve");
   sol.real("mass_tol", cfg.solver.mass_tol).def(1e-10).gt(0).help("outer iterations stop when max |continuity residual| dt/(eps rho) is below this");
   sol.integer("max_outer", cfg.solver.max_outer).def(20).ge(1).le(1000).help("most pressure-correction iterations per step");
@@ -331,6 +334,8 @@ void declare(Section& s, CaseConfig& cfg) {
       c.fail("balance", "balance.method: metis needs particles");
     if (cfg.balance.method == BalanceMethod::Metis && cfg.particles.frozen)
       c.fail("balance", "balance.method: metis: a fixed bed (particles.frozen) has no particle work to balance; use boxes");
+    if (cfg.solver.pressure_rtol == 0)  // docs/gas-phase.md, "Outer iterations and the solve's tolerance"
+      cfg.solver.pressure_rtol = cfg.gas.model == GasModel::Compressible ? kCompressiblePressureRtol : 1e-8;
     if (cfg.gas.model == GasModel::Incompressible && cfg.gas.heat_source != 0)
       c.fail("gas", "gas.heat_source needs the compressible model (an incompressible gas cannot expand)");
     if (cfg.output.bubbles.interval > 0 && !cfg.gas.energy)

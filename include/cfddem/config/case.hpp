@@ -118,8 +118,13 @@ struct TimeConfig {
 
 enum class Advection { Upwind, Tvd };
 
+// The compressible gas's pressure solves stop at this relative residual unless the case says otherwise: the
+// outer iterations reduce the continuity residual by about 1e-2 each however exactly the solve is done
+// (docs/gas-phase.md, "Outer iterations and the solve's tolerance").
+inline constexpr Real kCompressiblePressureRtol = 1e-2;
+
 struct SolverConfig {
-  Real pressure_rtol = 1e-8;   // KSP relative tolerance
+  Real pressure_rtol = 0;      // KSP relative tolerance; 0: by gas model (case.cpp)
   Real pressure_atol = 1e-14;  // KSP absolute tolerance (on the scaled residual)
   Real mass_tol = 1e-10;       // outer-iteration tolerance: max |mass residual| dt / (eps rho) [-]
   Int max_outer = 20;
