@@ -21,8 +21,8 @@ struct Layout {
 // least 4 across; a closed 4^3 box solved on 2^3 coarse cells kept its mass to 5e-14, not 2e-14), a periodic
 // direction of odd size, a rank left with fewer than 2 coarse cells along a split direction, or a coarse
 // level of fewer than kMinCoarseCells cells (below that a level's smoothing is a few messages a cell more
-// than it saves; the coarsest level is factored on every rank: docs/parallel.md, "The pressure solve at
-// more ranks").
+// than it saves; the coarsest level is gathered onto one rank and factored there: docs/parallel.md, "The
+// pressure solve at more ranks").
 constexpr long long kMinCoarseCells = 500;
 bool coarsen(const Layout& f, const bool periodic[3], Layout& c) {
   bool any = false;
@@ -215,6 +215,25 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
       CFD_PETSC(KSPGetPC(smoother, &spc));
       CFD_PETSC(PCSetType(spc, PCJACOBI));
     }
+    // The coarsest level: gathered onto one rank and solved there by LU (PCTELESCOPE), not PCMG's default
+    // of gathering it onto every rank and factoring it on each (PCREDUNDANT), whose gather sends each rank's
+    // share to all the others in every V-cycle: on the 1 mm grid at 40 ranks (30 x 1 x 75 coarse cells)
+    // 2,618 messages a step a rank against 3,833 (docs/parallel.md). The singular operator keeps the
+    // redundant least-squares solve of solve().
+    if (size > 1 && !singular) {
+      KSP coarse;
+      PC cpc;
+      CFD_PETSC(PCMGGetCoarseSolve(pc, &coarse));
+      CFD_PETSC(KSPSetType(coarse, KSPPREONLY));
+      CFD_PETSC(KSPGetPC(coarse, &cpc));
+      CFD_PETSC(PCSetType(cpc, PCTELESCOPE));
+      CFD_PETSC(PCTelescopeSetReductionFactor(cpc, size));
+      CFD_PETSC(PCTelescopeSetIgnoreDM(cpc, PETSC_TRUE));
+      CFD_PETSC(PCTelescopeSetIgnoreKSPComputeOperators(cpc, PETSC_TRUE));
+      // PCTELESCOPE makes its inner KSP when it is set up; the LU of it comes from the options database
+      // (solve() puts -mg_coarse_telescope_pc_type lu there while the preconditioner is set up)
+      telescope_ = true;
+    }
     // V-cycles: symmetric, as CG needs (full MG took fewer iterations on one rank but is not symmetric
     // and made CG stall on two)
   } else {
@@ -236,6 +255,8 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
   PetscBool user = PETSC_FALSE;
   CFD_PETSC(PetscOptionsHasName(nullptr, nullptr, "-matptap_via", &user));
   ptap_in_order_ = size > 1 && !user && !direct_;
+  CFD_PETSC(PetscOptionsHasName(nullptr, nullptr, "-mg_coarse_telescope_pc_type", &user));
+  if (user) telescope_ = false;  // the user's choice of the gathered level's solver stands
   CFD_PETSC(KSPSetFromOptions(ksp_));
 }
 
@@ -302,6 +323,7 @@ void PressureSolver::galerkin_operators() {
 Int PressureSolver::solve(bool reuse_pc) {
   const double t0 = wall_time();
   const ScopedOption ptap(ptap_in_order_ && !reuse_pc, "-matptap_via", "allatonce");
+  const ScopedOption coarse_lu(telescope_ && !reuse_pc, "-mg_coarse_telescope_pc_type", "lu");
   CFD_PETSC(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY));
   CFD_PETSC(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY));
   if (nullspace_) CFD_PETSC(MatNullSpaceRemove(nullspace_, b_));

@@ -1,6 +1,7 @@
 // The pressure-correction system: a 7-point SPD operator on the pressure DMDA, solved with KSP.
 // Default: CG with PCMG (V-cycles, cell-centred linear prolongation, Galerkin coarse operators formed as
-// R (A P), Chebyshev-Jacobi smoothing), levels halving every direction down to about 500 cells (or 2 a rank); on a
+// R (A P), Chebyshev-Jacobi smoothing), levels halving every direction down to about 500 cells (or 2 a rank), the
+// coarsest gathered onto one rank and factored there (PCTELESCOPE); on a
 // grid one cell across of at most kDirectMaxCells cells, CG with a direct LU factorisation
 // (PCREDUNDANT in parallel). Everything can be overridden with PETSc options (-ksp_type, -pc_type,
 // -mg_levels_*).
@@ -39,6 +40,7 @@ class PressureSolver {
  private:
   const grid::Grid& g_;
   bool ptap_in_order_ = false;  // set PETSc's all-at-once PtAP while GAMG is set up (see .cpp)
+  bool telescope_ = false;      // the coarsest level gathered onto one rank: LU there while it is set up
   // Multigrid: by PCMG's numbering (0 the coarsest), the interpolation P_[l] from level l - 1 to l, its
   // transpose R_[l], the product A_l P_[l] in AP_[l], and the Galerkin operator of level l in coarse_[l].
   std::vector<Mat> P_, R_, AP_, coarse_;
