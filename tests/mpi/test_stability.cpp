@@ -1,6 +1,7 @@
 // Stability on the bubble study's hard cases (issue 5): the 900 K jet, small particles whose drag and heat
-// exchange are stiff at the flow time step, and a dense bed with stiff contacts. None may produce a NaN, a
-// non-positive density or a temperature outside the range of the inputs (runs at 1, 2 and 4 ranks).
+// exchange are stiff at the flow time step, a dense bed with stiff contacts, and the pressure solve's
+// algebraic multigrid through a step cut short. None may produce a NaN, a non-positive density or a
+// temperature outside the range of the inputs (runs at 1, 2 and 4 ranks).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -199,4 +200,39 @@ TEST(Stability, DenseBedWithStiffContacts) {
   EXPECT_EQ(n1, n0);
   EXPECT_GE(solids, 0.55);
   EXPECT_LT(w.v.hi, std::sqrt(2 * 9.81 * 0.04) + 1.0);  // free fall from the top of the region, plus the gas
+}
+
+// The algebraic multigrid (GAMG: a grid the geometric one cannot coarsen, here 7 cells across) through a flow
+// step cut short to land on the end time: the 700 K jet of the 1 mm study into gas alone on the study's
+// cells (1.75 mm), 22 steps of about 2.3e-5 s and a last one of 1.2e-6 s. With GAMG's default of reusing
+// its smoothed-aggregation eigenvalue estimate for the next operator, CG stopped at that last step with
+// DIVERGED_INDEFINITE_PC at 1, 2 and 4 ranks (measured; found on the 1 mm grid at 40 ranks in x slabs).
+TEST(Stability, AlgebraicMultigridThroughAStepCutShort) {
+  auto cfg = test::make_case(R"(
+gravity: [0, 0, -9.81]
+domain: {size: [0.01225, 0.01, 3.325]}
+grid: {cells: [7, 1, 1900], ranks: [1, 1, 0]}
+gas:
+  viscosity: {model: sutherland, value: 1.716e-5, S: 110.4}
+  conductivity: {model: sutherland, value: 0.0241, S: 194}
+boundaries:
+  x_min: {type: wall, slip: no_slip}
+  x_max: {type: wall, slip: no_slip}
+  y_min: {type: wall, slip: free_slip}
+  y_max: {type: wall, slip: free_slip}
+  z_min:
+    type: inlet
+    velocity: 0.65
+    temperature: 300
+    patches:
+      - {min: [0.0035, 0.0], max: [0.00875, 0.01], mass_flux: 17.55, temperature: 700, start: 0, end: 0.18}
+  z_max: {type: outlet, pressure: 101325, temperature: 300}
+time: {end: 0.00051, cfl: 0.5, dt_max: 1.0e-4}
+)");
+  app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
+  ASSERT_EQ(sim.gas().pressure_pc(), "gamg");
+  sim.run(0.00051);  // a breakdown throws
+  const State s = state_of(sim);
+  report("GAMG, a step cut short", s);
+  expect_within_inputs(s, 300, 700);
 }
