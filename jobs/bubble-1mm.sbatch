@@ -9,7 +9,10 @@
 # slice of the bed: 120 columns of cells allow at most 40 ranks (3 columns each). For more ranks, set
 # grid.ranks to [n_x, 1, n_z] in tools/bubble_cases.py (n_x n_z = ranks) and rerun it. Once the bubble forms
 # the x slices are out of balance (the busiest rank 1.2-1.6 times the mean at 16-64 ranks, docs/parallel.md);
-# `balance: {method: metis}` in the cases gives the particles a partition of their own (about 1.1).
+# `balance: {method: metis}` in the cases gives the particles a partition of their own (about 1.1), and
+# then the gas's split is free: at 40 ranks grid.ranks [8, 1, 5] keeps the pressure multigrid at 3 levels,
+# where x slices of 3 columns leave it to GAMG (the busiest rank's messages 3,409 against 4,681 a step,
+# docs/parallel.md, "The gas's messages").
 # Cost measured on 2 cores (docs/bubbles.md) sets the wall time below; adjust it to your nodes.
 #SBATCH --job-name=cfddem-bubble-1mm
 #SBATCH --nodes=1

@@ -4,6 +4,7 @@
   tools/scaling_model.py --measured DIR --mpi MPI.txt --case CASE.yaml --snapshot SNAP.h5
         [--synthesise TARGET.yaml] [--gas-measured DIR] [--ranks 2,4,...,1024] [--check DIR]
         [--latency S --per-byte S --allreduce S] [--partition build/cfddem_partition] [--plot OUT.png]
+        [--gas-counts DIR]
 
 The time of a flow step at P ranks is the slowest rank's compute in each phase plus its messages:
     T(P) = max_r g c_r + max_r q_r (d + x + e) (1 + k ghosts_r / q_r) + L_direct
@@ -23,6 +24,9 @@ The time of a flow step at P ranks is the slowest rank's compute in each phase p
     neighbours (ranks whose cells touch its own), b_r their mean bytes (the halo's in proportion to ghosts);
     reductions per step per phase as counted at 2 ranks, each costing the measured 2-rank allreduce times
     log2(P) (a tree);
+  - --gas-counts DIR (runs of the gas at P ranks, e.g. oversubscribed, in DIR/np<P>*): at those P the gas's
+    cells a rank, messages, bytes and reductions a step are the run's (its slowest rank's), not the x slabs'
+    and the 2-rank count times the neighbours; the gas's split is then the one of those runs;
   - machine: latency, bytes and allreduce from cfddem_bench_mpi's output (--mpi) or given (a cluster's).
 The model is checked against the measured 2-rank run (same machine) and, with --check DIR, its per-rank
 ghost counts against runs at more ranks (oversubscribed: counts only). Prints markdown tables.
@@ -118,7 +122,23 @@ def neighbours_and_ghosts(part, n, particles, reach):
     return [len(s) for s in nbrs], ghosts
 
 
-def predict(c, machine, cells, work, particles_r, ghosts, nbrs, gas_nbrs, p, direct, gas_measured=False):
+def gas_counts(directory):
+    """{P: (cells a rank, (messages, bytes, reductions) a step of the gas's busiest rank)} from DIR/np<P>*."""
+    out = {}
+    for name in sorted(os.listdir(directory)):
+        m = re.fullmatch(r"np(\d+)(?:_r(\d+))?", name)
+        path = os.path.join(directory, name, "ranks.csv")
+        if not (m and os.path.exists(path)):
+            continue
+        rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(open(path))]
+        s = rows[0]["steps"]
+        top = lambda k: max(r["gas_" + k] for r in rows) / s  # noqa: E731
+        out[len(rows)] = ([r["cells"] for r in rows], (top("messages"), top("bytes"), top("reductions")))
+    return out
+
+
+def predict(c, machine, cells, work, particles_r, ghosts, nbrs, gas_nbrs, p, direct, gas_measured=False,
+            gas_traffic=None):
     """The model's step time at p ranks and its parts (compute, linear solver, messages)."""
     per_particle = c["dem_per_particle"] + c["deposit_per_particle"] + c["exchange_per_particle"]
     # a rank's particle work: its share of the total work times the total particles (work is relative)
@@ -141,6 +161,11 @@ def predict(c, machine, cells, work, particles_r, ghosts, nbrs, gas_nbrs, p, dir
         for r in range(p):
             t = 0.0
             for ph, (m, b, red) in c["traffic"].items():
+                if ph == "gas" and gas_traffic:  # as counted at p ranks (the busiest rank's)
+                    gm, gb, gred = gas_traffic
+                    t += gm / 2 * machine["latency"] + gb / 2 * machine["per_byte"]
+                    t += gred * machine["allreduce"] * math.log2(p)
+                    continue
                 # the gas talks to its DMDA neighbours, the particle phases to their partition's; the
                 # halo's bytes go with the ghosts
                 k = gas_nbrs[r] if ph == "gas" else nbrs[r]
@@ -179,6 +204,7 @@ def main():
     ap.add_argument("--ranks", default="2,4,8,16,32,40,64,128,256,512,1024")
     ap.add_argument("--alpha", type=float, default=0.1)
     ap.add_argument("--check")
+    ap.add_argument("--gas-counts")
     ap.add_argument("--partition", default=os.path.join(os.path.dirname(__file__), "..", "build", "cfddem_partition"))
     ap.add_argument("--plot")
     a = ap.parse_args()
@@ -226,6 +252,11 @@ def main():
     print(f"target: {ncells} cells, {particles.sum():,.0f} particles ({scale_p:.2f} x the measured), halo {reach:.2f} "
           f"cells; modelled 1-rank step {t1 * 1e3:.1f} ms\n")
     ranks = [int(x) for x in a.ranks.split(",")]
+    counted = gas_counts(a.gas_counts) if a.gas_counts else {}
+    if counted:
+        print("the gas's split and traffic as counted (" + a.gas_counts + "): " + ", ".join(
+            f"{p} ranks {t[0]:.0f} messages, {t[2]:.0f} reductions a step" for p, (_, t) in sorted(counted.items()))
+            + "\n")
     rows = []
     print(f"the gas from 1 to 2 ranks (measured): serial fraction {c['gas_serial']:.2f}\n")
     print("| ranks | split | work max/mean | ghosts a rank (mean) | neighbours (max) | step [ms] | compute | "
@@ -245,6 +276,10 @@ def main():
             # [n_x, 1, n_z]) taken as even
             cells_r = (np.bincount(column_parts(slab_cuts(n[0], p), n), minlength=p) if p <= n[0]
                        else np.full(p, ncells / p))
+            traffic = None
+            if p in counted:  # the gas's own split and traffic, as run at p ranks
+                cells_r = np.array(counted[p][0]) * ncells / sum(counted[p][0])
+                traffic = counted[p][1]
             work_r = np.bincount(part, weights=work, minlength=p)
             part_r = np.bincount(part, weights=particles, minlength=p)
             nb, gh = neighbours_and_ghosts(part, n, particles, reach)
@@ -253,9 +288,9 @@ def main():
             else:
                 gas_nb = [8] * p  # a 2-D split: 8 neighbours (faces and corners) inside
             t, comp, lin, msg = predict(c, machine, list(cells_r), list(work_r), list(part_r), list(gh), nb, gas_nb,
-                                           p, direct)
+                                        p, direct, gas_traffic=traffic)
             tm = predict(c, machine, list(cells_r), list(work_r), list(part_r), list(gh), nb, gas_nb,
-                                     p, direct, gas_measured=True)[0]
+                         p, direct, gas_measured=True, gas_traffic=traffic)[0]
             eff, eff_m = t1 / (p * t), t1m / (p * tm)
             rows.append((p, method, eff, eff_m))
             print(f"| {p} | {method} | {work_r.max() / work_r.mean():.3f} | {gh.mean():.0f} | {max(nb)} | {t * 1e3:.3f} | "
