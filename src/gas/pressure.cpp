@@ -240,7 +240,7 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
     CFD_PETSC(PCSetType(pc, PCGAMG));
     // GAMG keeps its prolongation from one flow step to the next, and with it, by default, the eigenvalue
     // estimate of the smoothed aggregation, which the Chebyshev smoothers then take for the new operator.
-    // A step cut short (to land on an output time: dt 20x smaller, the operator's diagonal 20x larger)
+    // A step cut short (to land on an output time: dt 10-100x smaller, its diagonal as much larger)
     // leaves that estimate wrong, and CG stopped with DIVERGED_INDEFINITE_PC (the 1 mm gas at 40 ranks in
     // x slabs; test Stability.AlgebraicMultigridThroughAStepCutShort). The smoothers estimate their own.
     CFD_PETSC(PCGAMGSetUseSAEstEig(pc, PETSC_FALSE));

@@ -204,7 +204,7 @@ TEST(Stability, DenseBedWithStiffContacts) {
 
 // The algebraic multigrid (GAMG: a grid the geometric one cannot coarsen, here 7 cells across) through a flow
 // step cut short to land on the end time: the 700 K jet of the 1 mm study into gas alone on the study's
-// cells (1.75 mm), 22 steps of about 2.3e-5 s and a last one of 1.2e-6 s. With GAMG's default of reusing
+// cells (1.75 mm), 22 steps of about 2.5e-5 s and a last one of 2.3e-7 s. With GAMG's default of reusing
 // its smoothed-aggregation eigenvalue estimate for the next operator, CG stopped at that last step with
 // DIVERGED_INDEFINITE_PC at 1, 2 and 4 ranks (measured; found on the 1 mm grid at 40 ranks in x slabs).
 TEST(Stability, AlgebraicMultigridThroughAStepCutShort) {
