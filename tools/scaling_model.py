@@ -28,7 +28,8 @@ The time of a flow step at P ranks is the slowest rank's compute in each phase p
     cells a rank, messages, bytes and reductions a step are the run's (its slowest rank's), not the x slabs'
     and the 2-rank count times the neighbours; the gas's split is then the one of those runs;
   - machine: latency, bytes and allreduce from cfddem_bench_mpi's output (--mpi) or given (a cluster's).
-The model is checked against the measured 2-rank run (same machine) and, with --check DIR, its per-rank
+The model is checked against the measured 2-rank run (same machine; where --measured was run with
+tools/scaling --ceiling, also the model times the machine's ceiling) and, with --check DIR, its per-rank
 ghost counts against runs at more ranks (oversubscribed: counts only). Prints markdown tables.
 """
 import argparse
@@ -120,6 +121,22 @@ def neighbours_and_ghosts(part, n, particles, reach):
         for o in other:  # this cell's particles near o's cells are ghosts on o
             ghosts[o] += q3[cell] * frac
     return [len(s) for s in nbrs], ghosts
+
+
+def machine_ceiling(directory):
+    """The 1-rank run's wall per step over the slower of two one-rank copies run at once, for every repeat
+    of a tools/scaling --ceiling directory that has both (empty if none)."""
+    def wall(path):
+        rows = list(csv.DictReader(open(path)))
+        return max(float(r["wall_s"]) for r in rows) / float(rows[0]["steps"])
+
+    out = []
+    for name in sorted(os.listdir(directory)):
+        m = re.fullmatch(r"np1_r(\d+)", name)
+        copies = [os.path.join(directory, f"copies2_r{m.group(1)}_c{i}", "ranks.csv") for i in (0, 1)] if m else []
+        if m and all(os.path.exists(c) for c in copies):
+            out.append(wall(os.path.join(directory, name, "ranks.csv")) / max(wall(c) for c in copies))
+    return out
 
 
 def gas_counts(directory):
@@ -299,6 +316,12 @@ def main():
     if not a.synthesise:
         e2 = c["wall_1"] / (2 * c["wall_2"])
         print(f"\nmeasured 1 -> 2 ranks: {c['wall_1'] * 1e3:.2f} -> {c['wall_2'] * 1e3:.2f} ms a step, efficiency {e2:.3f}")
+        ceiling = machine_ceiling(a.measured)
+        if ceiling:  # tools/scaling --ceiling: what two processes that never talk get from this machine
+            pred = {m: e for p, m, e, _ in rows if p == 2}
+            print(f"the machine's ceiling at 2 (two one-rank copies at once, median of {len(ceiling)}): "
+                  f"{statistics.median(ceiling):.3f}; the model times it: " +
+                  ", ".join(f"{m} {e * statistics.median(ceiling):.3f}" for m, e in pred.items()))
     if a.check:
         print("\n| ranks | ghosts a rank, measured (mean, max) | modelled on x slabs (mean, max) |")
         print("|---|---|---|")
