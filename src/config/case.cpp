@@ -5,8 +5,10 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <sstream>
 
@@ -179,6 +181,13 @@ void declare(Section& s, CaseConfig& cfg) {
             "1e-8 for the incompressible (one outer iteration then suffices)");
   sol.real("pressure_atol", cfg.solver.pressure_atol).def(1e-14).ge(0).help("KSP absolute tolerance of the pressure solve");
   sol.real("mass_tol", cfg.solver.mass_tol).def(1e-10).gt(0).help("outer iterations stop when max |continuity residual| dt/(eps rho) is below this");
+  sol.choice("pressure_preconditioner", cfg.solver.pressure_pc,
+             {{"auto", PressurePc::Auto}, {"multigrid", PressurePc::Multigrid}, {"direct", PressurePc::Direct}})
+      .def(PressurePc::Auto)
+      .help("auto: direct on a grid one cell across of at most 12,000 cells (its results agree across rank "
+            "counts to round-off), else multigrid; direct: CG with the LU factors of the whole operator on every "
+            "rank, any grid (their cost grows much faster than the cells); multigrid: CG with geometric "
+            "multigrid, or algebraic (GAMG) where the grid cannot be coarsened");
   sol.integer("max_outer", cfg.solver.max_outer).def(20).ge(1).le(1000).help("most pressure-correction iterations per step");
   sol.choice("advection", cfg.solver.advection, {{"tvd", Advection::Tvd}, {"upwind", Advection::Upwind}})
       .def(Advection::Tvd).help("face values for the advection of temperature: van Leer TVD or first-order upwind");
@@ -336,6 +345,11 @@ void declare(Section& s, CaseConfig& cfg) {
       c.fail("balance", "balance.method: metis: a fixed bed (particles.frozen) has no particle work to balance; use boxes");
     if (cfg.solver.pressure_rtol == 0)  // docs/gas-phase.md, "Outer iterations and the solve's tolerance"
       cfg.solver.pressure_rtol = cfg.gas.model == GasModel::Compressible ? kCompressiblePressureRtol : 1e-8;
+    if (cfg.solver.pressure_pc == PressurePc::Direct && cfg.gas.model == GasModel::Incompressible &&
+        std::none_of(std::begin(cfg.boundaries.faces), std::end(cfg.boundaries.faces),
+                     [](const auto& f) { return f.kind == FaceKind::Outlet; }))
+      c.fail("solver.pressure_preconditioner", "solver.pressure_preconditioner: direct cannot factor the incompressible "
+                                               "gas's operator without an outlet (it is singular); use auto or multigrid");
     if (cfg.gas.model == GasModel::Incompressible && cfg.gas.heat_source != 0)
       c.fail("gas", "gas.heat_source needs the compressible model (an incompressible gas cannot expand)");
     if (cfg.output.bubbles.interval > 0 && !cfg.gas.energy)
@@ -393,7 +407,7 @@ std::string resolved_text(CaseConfig cfg) {
 }
 
 const std::vector<std::string> kRestartMayChange = {"title", "time.end", "grid.ranks", "solver.pressure_rtol",
-                                                    "solver.pressure_atol", "solver.mass_tol", "solver.max_outer",
+                                                    "solver.pressure_atol", "solver.mass_tol", "solver.max_outer", "solver.pressure_preconditioner",
                                                     "output.", "balance.", "petsc"};
 
 namespace {

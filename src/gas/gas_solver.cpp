@@ -75,7 +75,8 @@ GasSolver::GasSolver(const grid::Grid& g, const config::CaseConfig& cfg)
   }
   if (!cfg.porous.empty()) K_porous_.create(da, "K_porous");
   const bool singular = !props_.compressible() && !bc_.has_outlet();
-  psolve_ = std::make_unique<PressureSolver>(g, cfg.solver.pressure_rtol, cfg.solver.pressure_atol, singular);
+  psolve_ = std::make_unique<PressureSolver>(g, cfg.solver.pressure_rtol, cfg.solver.pressure_atol, singular,
+                                             cfg.solver.pressure_pc);
   CFD_PETSC(DMCreateLocalVector(g.pda(), &dp_local_));
 }
 

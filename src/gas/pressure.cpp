@@ -138,7 +138,8 @@ Mat cell_centred_prolongation(DM dc, DM df) {
 }
 }  // namespace
 
-PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool singular) : g_(g) {
+PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool singular, config::PressurePc choice)
+    : g_(g) {
   DM pda = g.pda();
   CFD_PETSC(DMSetMatType(pda, MATAIJ));
   CFD_PETSC(DMCreateMatrix(pda, &A_));
@@ -166,7 +167,8 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
   // 60 x 150 cells in half LU's time but was not taken: docs/parallel.md, "The pressure solve at more ranks".
   const Int3& n = g.cells();
   const bool one_across = n[0] == 1 || n[1] == 1 || n[2] == 1;
-  direct_ = !singular && one_across && g.global_cells() <= kDirectMaxCells;
+  direct_ = !singular && (choice == config::PressurePc::Direct ||
+                          (choice == config::PressurePc::Auto && one_across && g.global_cells() <= kDirectMaxCells));
   if (direct_) {
     PC lu = pc;
     if (size > 1) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 #include "cfddem/gas/pressure.hpp"
 #include "helpers.hpp"
@@ -15,18 +16,19 @@ namespace {
 struct PoissonResult {
   double max_error;
   int iterations;
+  std::string pc;  // PressureSolver::describe()
 };
 
 // -lap p = f on a box of n cells of side 1 / n[0] each way, with p = sin(pi x / Lx) cos(pi y / Ly) cos(pi z / Lz)
 // (no y dependence on a grid one cell across, a pseudo-2-D bed): p = 0 on the x faces (like an outlet),
 // zero normal gradient on the others (like walls). Finite volumes, 7-point stencil.
-PoissonResult solve_poisson(const Int3& n, Int* levels = nullptr) {
+PoissonResult solve_poisson(const Int3& n, Int* levels = nullptr, config::PressurePc pc = config::PressurePc::Auto) {
   const double h = 1.0 / n[0], pi = M_PI;
   const double L[3] = {n[0] * h, n[1] * h, n[2] * h};
   config::DomainConfig dom{{0, 0, 0}, {L[0], L[1], L[2]}};
   config::GridConfig gc{n, {false, false, false}};
   grid::Grid g(PETSC_COMM_WORLD, dom, gc);
-  gas::PressureSolver ps(g, 1e-10, 0, false);
+  gas::PressureSolver ps(g, 1e-10, 0, false, pc);
   if (levels) *levels = ps.levels();
   const double ky = n[1] > 1 ? pi / L[1] : 0;
   const double k2 = pi * pi / (L[0] * L[0]) + ky * ky + pi * pi / (L[2] * L[2]);
@@ -74,7 +76,7 @@ PoissonResult solve_poisson(const Int3& n, Int* levels = nullptr) {
   CFD_PETSC(DMDAVecRestoreArrayRead(g.pda(), ps.solution(), &x));
   double gerr;
   MPI_Allreduce(&err, &gerr, 1, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD);
-  return {gerr, its};
+  return {gerr, its, ps.describe()};
 }
 
 }  // namespace
@@ -117,6 +119,25 @@ TEST(PressureSolver, OddSizedLevelsKeepGridIndependentIterations) {
   EXPECT_NEAR(r[0].max_error / r[1].max_error, 4.0, 0.2);
   EXPECT_LE(r[1].iterations, r[0].iterations + 2);
   EXPECT_LE(r[1].iterations, 10);  // 8 measured at 1, 2 and 4 ranks
+}
+
+// solver.pressure_preconditioner: auto takes the direct solve on a pseudo-2-D grid of at most 12,000 cells
+// and multigrid above; either can be asked for on the other's grid, and both solve the same discrete problem
+// (the same error against the manufactured solution, each solve to 1e-10), the direct one in one or two
+// CG iterations.
+TEST(PressureSolver, EitherPreconditionerOnEitherGrid) {
+  using config::PressurePc;
+  const Int3 small{60, 1, 150}, large{40, 1, 400};  // 9,000 and 16,000 cells
+  const PoissonResult auto_small = solve_poisson(small), mg_small = solve_poisson(small, nullptr, PressurePc::Multigrid);
+  const PoissonResult auto_large = solve_poisson(large), lu_large = solve_poisson(large, nullptr, PressurePc::Direct);
+  EXPECT_EQ(auto_small.pc.rfind("direct", 0), 0u) << auto_small.pc;
+  EXPECT_EQ(mg_small.pc.rfind("multigrid", 0), 0u) << mg_small.pc;
+  EXPECT_EQ(auto_large.pc.rfind("multigrid", 0), 0u) << auto_large.pc;
+  EXPECT_EQ(lu_large.pc.rfind("direct", 0), 0u) << lu_large.pc;
+  EXPECT_NEAR(mg_small.max_error, auto_small.max_error, 1e-6 * auto_small.max_error);
+  EXPECT_NEAR(lu_large.max_error, auto_large.max_error, 1e-6 * auto_large.max_error);
+  EXPECT_LE(auto_small.iterations, 2);
+  EXPECT_LE(lu_large.iterations, 2);
 }
 
 // The multigrid's Galerkin coarse operators are formed row by row (R (A P)), so two set-ups of the same

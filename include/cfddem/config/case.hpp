@@ -117,6 +117,7 @@ struct TimeConfig {
 };
 
 enum class Advection { Upwind, Tvd };
+enum class PressurePc { Auto, Multigrid, Direct };  // solver.pressure_preconditioner (gas/pressure.hpp)
 
 // The compressible gas's pressure solves stop at this relative residual unless the case says otherwise: the
 // outer iterations reduce the continuity residual by about 1e-2 each however exactly the solve is done
@@ -128,6 +129,7 @@ struct SolverConfig {
   Real pressure_atol = 1e-14;  // KSP absolute tolerance (on the scaled residual)
   Real mass_tol = 1e-10;       // outer-iteration tolerance: max |mass residual| dt / (eps rho) [-]
   Int max_outer = 20;
+  PressurePc pressure_pc = PressurePc::Auto;
   Advection advection = Advection::Tvd;           // scalars (temperature)
   Advection momentum_advection = Advection::Upwind;  // velocities
 };

@@ -18,7 +18,9 @@ namespace cfddem::gas {
 class PressureSolver {
  public:
   // Collective. singular: the operator has the constants as null space (incompressible, no outlet).
-  PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool singular);
+  // pc: solver.pressure_preconditioner (auto: direct on a grid one cell across of at most kDirectMaxCells).
+  PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool singular,
+                 config::PressurePc pc = config::PressurePc::Auto);
   ~PressureSolver();
   PressureSolver(const PressureSolver&) = delete;
   PressureSolver& operator=(const PressureSolver&) = delete;
