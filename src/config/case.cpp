@@ -407,8 +407,8 @@ std::string resolved_text(CaseConfig cfg) {
 }
 
 const std::vector<std::string> kRestartMayChange = {"title", "time.end", "grid.ranks", "solver.pressure_rtol",
-                                                    "solver.pressure_atol", "solver.mass_tol", "solver.max_outer", "solver.pressure_preconditioner",
-                                                    "output.", "balance.", "petsc"};
+                                                    "solver.pressure_atol", "solver.mass_tol", "solver.max_outer",
+                                                    "solver.pressure_preconditioner", "output.", "balance.", "petsc"};
 
 namespace {
 // Every scalar of a YAML tree by its key path (a.b, a.list[2].c); an empty map or list is a value itself.
