@@ -498,6 +498,7 @@ RunSummary Simulation::run(Real t_stop) {
     ++step_;
     ++sum.steps;
     sum.ksp_its += info.ksp_its;
+    sum.outer += info.outer;
     sum.max_mass_residual = std::max(sum.max_mass_residual, info.mass_residual);
     bool checkpoint_due = false;
     if (snap_ && t_ >= next_out_ - eps_t) {

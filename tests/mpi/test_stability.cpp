@@ -202,13 +202,11 @@ TEST(Stability, DenseBedWithStiffContacts) {
   EXPECT_LT(w.v.hi, std::sqrt(2 * 9.81 * 0.04) + 1.0);  // free fall from the top of the region, plus the gas
 }
 
-// The algebraic multigrid (GAMG: a grid the geometric one cannot coarsen, here 7 cells across) through a flow
-// step cut short to land on the end time: the 700 K jet of the 1 mm study into gas alone on the study's
-// cells (1.75 mm), 22 steps of about 2.5e-5 s and a last one of 2.3e-7 s. With GAMG's default of reusing
-// its smoothed-aggregation eigenvalue estimate for the next operator, CG stopped at that last step with
-// DIVERGED_INDEFINITE_PC at 1, 2 and 4 ranks (measured; found on the 1 mm grid at 40 ranks in x slabs).
-TEST(Stability, AlgebraicMultigridThroughAStepCutShort) {
-  auto cfg = test::make_case(R"(
+namespace {
+// The 700 K jet of the 1 mm study into gas alone on the study's cells (1.75 mm), 7 cells across (too few for
+// the geometric multigrid: GAMG), to t_end; extra: more case keys.
+config::CaseConfig narrow_hot_jet(double t_end, const std::string& extra = "") {
+  return test::make_case(format(R"(
 gravity: [0, 0, -9.81]
 domain: {size: [0.01225, 0.01, 3.325]}
 grid: {cells: [7, 1, 1900], ranks: [1, 1, 0]}
@@ -227,12 +225,45 @@ boundaries:
     patches:
       - {min: [0.0035, 0.0], max: [0.00875, 0.01], mass_flux: 17.55, temperature: 700, start: 0, end: 0.18}
   z_max: {type: outlet, pressure: 101325, temperature: 300}
-time: {end: 0.00051, cfl: 0.5, dt_max: 1.0e-4}
-)");
+time: {end: %g, cfl: 0.5, dt_max: 1.0e-4}
+%s
+)", t_end, extra.c_str()));
+}
+}  // namespace
+
+// The algebraic multigrid (GAMG: a grid the geometric one cannot coarsen, here 7 cells across) through a flow
+// step cut short to land on the end time: the 700 K jet of the 1 mm study into gas alone on the study's
+// cells (1.75 mm), 22 steps of about 2.5e-5 s and a last one of 2.3e-7 s. With GAMG's default of reusing
+// its smoothed-aggregation eigenvalue estimate for the next operator, CG stopped at that last step with
+// DIVERGED_INDEFINITE_PC at 1, 2 and 4 ranks (measured; found on the 1 mm grid at 40 ranks in x slabs).
+TEST(Stability, AlgebraicMultigridThroughAStepCutShort) {
+  auto cfg = narrow_hot_jet(0.00051);
   app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
   ASSERT_EQ(sim.gas().pressure_pc(), "gamg");
   sim.run(0.00051);  // a breakdown throws
   const State s = state_of(sim);
   report("GAMG, a step cut short", s);
   expect_within_inputs(s, 300, 700);
+}
+
+// The compressible gas's default solve tolerance (1e-2, docs/gas-phase.md, "Outer iterations and the
+// solve's tolerance"): against solves to 1e-8, the same jet takes as many outer iterations (measured 121
+// against 121 in 22 steps at 1 and 4 ranks, 122 at 2) and under half the KSP iterations (0.28-0.29), and
+// every step still ends below solver.mass_tol.
+TEST(Stability, LooseSolvesTakeNoMoreOuterIterations) {
+  app::RunSummary run[2];
+  const char* extra[2] = {"", "solver: {pressure_rtol: 1.0e-8}"};
+  for (int k = 0; k < 2; ++k) {
+    auto cfg = narrow_hot_jet(0.0005, extra[k]);
+    app::Simulation sim(PETSC_COMM_WORLD, cfg, test::quiet());
+    run[k] = sim.run(0.0005);
+    EXPECT_LT(run[k].max_mass_residual, cfg.solver.mass_tol);
+  }
+  if (test::rank_of(PETSC_COMM_WORLD) == 0)
+    std::printf("  rtol 1e-2: %d steps, %d outer, %d KSP its; 1e-8: %d steps, %d outer, %d KSP its\n",
+                static_cast<int>(run[0].steps), static_cast<int>(run[0].outer), static_cast<int>(run[0].ksp_its),
+                static_cast<int>(run[1].steps), static_cast<int>(run[1].outer), static_cast<int>(run[1].ksp_its));
+  EXPECT_EQ(run[0].steps, run[1].steps);
+  EXPECT_LE(run[0].outer, run[1].outer + run[1].steps / 20);
+  EXPECT_LT(run[0].ksp_its, 0.5 * run[1].ksp_its);
 }

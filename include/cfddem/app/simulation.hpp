@@ -20,6 +20,7 @@ struct RunSummary {
   Real t = 0;
   double wall_seconds = 0;
   Int ksp_its = 0;
+  Int outer = 0;  // pressure-correction iterations, summed over the flow steps
   Real max_mass_residual = 0;
   long long dem_steps = 0;
   long long rebuilds = 0;  // neighbour-list rebuilds in this run
