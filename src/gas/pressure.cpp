@@ -210,12 +210,16 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
     for (Int l = 0; l < levels_ - 1; ++l) CFD_PETSC(DMDestroy(&dms[l]));
     // Smoother: PETSc's default Chebyshev, preconditioned by Jacobi rather than SOR; measured 2.2x faster
     // per solve at 64^3 and 128^3 with the same iteration count (SOR does not vectorise).
+    PetscBool esteig = PETSC_FALSE;
+    CFD_PETSC(PetscOptionsHasName(nullptr, nullptr, "-mg_levels_ksp_chebyshev_esteig", &esteig));
+    chebyshev_bounds_ = !esteig;
     for (Int l = 1; l < levels_; ++l) {
       KSP smoother;
       PC spc;
       CFD_PETSC(PCMGGetSmoother(pc, l, &smoother));
       CFD_PETSC(KSPGetPC(smoother, &spc));
       CFD_PETSC(PCSetType(spc, PCJACOBI));
+      if (chebyshev_bounds_) CFD_PETSC(KSPChebyshevEstEigSet(smoother, 0, 0, 0, 0));  // smoother_bounds()
     }
     // The coarsest level: gathered onto one rank and solved there by LU (PCTELESCOPE), not PCMG's default
     // of gathering it onto every rank and factoring it on each (PCREDUNDANT), whose gather sends each rank's
@@ -325,6 +329,46 @@ void PressureSolver::galerkin_operators() {
     CFD_PETSC(PCMGGetSmoother(pc, l - 1, &smoother));
     CFD_PETSC(KSPSetOperators(smoother, coarse_[l - 1], coarse_[l - 1]));
     fine = coarse_[l - 1];
+  }
+  if (chebyshev_bounds_) smoother_bounds();
+}
+
+// The Chebyshev smoothers' spectrum from Gershgorin's discs instead of PETSc's Krylov estimate. Jacobi
+// makes every diagonal entry of D^-1 A one, so its eigenvalues (real: it is similar to the symmetric
+// D^-1/2 A D^-1/2) lie below max_i sum_j |a_ij| / a_ii, an upper bound formed row by row on each rank and
+// reduced for all levels at once: one reduction a flow step in place of 10 Krylov steps a level (each a
+// halo exchange and two reductions), and the same bound on any split, in every run and on restart. The
+// smoother damps [bound / 10, bound], as PETSc's default targets [est / 10, 1.1 est]; an upper bound can
+// never leave part of the spectrum above the interval, which makes Chebyshev indefinite (the GAMG
+// finding above).
+void PressureSolver::smoother_bounds() {
+  PC pc;
+  CFD_PETSC(KSPGetPC(ksp_, &pc));
+  std::vector<double>& bound = bounds_;
+  bound.assign(levels_, 0.0);
+  for (Int l = 1; l < levels_; ++l) {
+    const Mat m = level_matrix(l);
+    PetscInt lo, hi;
+    CFD_PETSC(MatGetOwnershipRange(m, &lo, &hi));
+    for (PetscInt r = lo; r < hi; ++r) {
+      PetscInt nc;
+      const PetscInt* cols;
+      const PetscScalar* vals;
+      CFD_PETSC(MatGetRow(m, r, &nc, &cols, &vals));
+      double diag = 0, sum = 0;
+      for (PetscInt k = 0; k < nc; ++k) {
+        sum += std::abs(vals[k]);
+        if (cols[k] == r) diag = vals[k];
+      }
+      CFD_PETSC(MatRestoreRow(m, r, &nc, &cols, &vals));
+      if (diag > 0) bound[l] = std::max(bound[l], sum / diag);
+    }
+  }
+  MPI_Allreduce(MPI_IN_PLACE, bound.data(), static_cast<int>(levels_), MPI_DOUBLE, MPI_MAX, g_.comm());
+  for (Int l = 1; l < levels_; ++l) {
+    KSP smoother;
+    CFD_PETSC(PCMGGetSmoother(pc, l, &smoother));
+    CFD_PETSC(KSPChebyshevSetEigenvalues(smoother, bound[l], 0.1 * bound[l]));
   }
 }
 

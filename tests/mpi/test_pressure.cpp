@@ -79,6 +79,65 @@ PoissonResult solve_poisson(const Int3& n, Int* levels = nullptr, config::Pressu
   return {gerr, its, ps.describe()};
 }
 
+// An operator with a coefficient varying by orders of magnitude (e^-3 to e^3 between neighbouring
+// cells), an outlet on top, walls elsewhere; 7-point, or 5-point on a grid one cell across.
+void assemble_varying(gas::PressureSolver& ps, const grid::Grid& g, const Int3& n) {
+  const auto box = g.owned();
+  auto coef = [](Int i, Int j, Int k) { return std::exp(3 * std::sin(0.37 * i) * std::cos(0.23 * k) * std::cos(0.31 * j)); };
+  PetscScalar*** b;
+  CFD_PETSC(DMDAVecGetArray(g.pda(), ps.rhs(), &b));
+  for (Int k = box.lo[2]; k < box.hi[2]; ++k)
+    for (Int j = box.lo[1]; j < box.hi[1]; ++j)
+      for (Int i = box.lo[0]; i < box.hi[0]; ++i) {
+        MatStencil row{k, j, i, 0}, cols[7];
+        PetscScalar vals[7];
+        int nc = 1;
+        double diag = k == n[2] - 1 ? 2 * coef(i, j, k) : 0;  // an outlet on top
+        const Int nb[6][3] = {{i - 1, j, k}, {i + 1, j, k}, {i, j - 1, k}, {i, j + 1, k}, {i, j, k - 1}, {i, j, k + 1}};
+        for (const auto& m : nb) {
+          if (m[0] < 0 || m[0] >= n[0] || m[1] < 0 || m[1] >= n[1] || m[2] < 0 || m[2] >= n[2]) continue;
+          const double c = 0.5 * (coef(i, j, k) + coef(m[0], m[1], m[2]));
+          cols[nc] = MatStencil{m[2], m[1], m[0], 0};
+          vals[nc++] = -c;
+          diag += c;
+        }
+        cols[0] = row;
+        vals[0] = diag;
+        CFD_PETSC(MatSetValuesStencil(ps.matrix(), 1, &row, nc, cols, vals, INSERT_VALUES));
+        b[k][j][i] = std::cos(0.05 * i) + 1e-3 * k + 1e-2 * j;
+      }
+  CFD_PETSC(DMDAVecRestoreArray(g.pda(), ps.rhs(), &b));
+}
+
+// The largest eigenvalue of D^-1 A (D its diagonal) as Lanczos finds it: 80 iterations of CG
+// preconditioned by Jacobi, an estimate from below.
+double jacobi_lambda_max(Mat A) {
+  KSP ksp;
+  CFD_PETSC(KSPCreate(PetscObjectComm(reinterpret_cast<PetscObject>(A)), &ksp));
+  CFD_PETSC(KSPSetOperators(ksp, A, A));
+  CFD_PETSC(KSPSetType(ksp, KSPCG));
+  PC pc;
+  CFD_PETSC(KSPGetPC(ksp, &pc));
+  CFD_PETSC(PCSetType(pc, PCJACOBI));
+  CFD_PETSC(KSPSetTolerances(ksp, 1e-30, 1e-300, PETSC_DEFAULT, 80));
+  CFD_PETSC(KSPSetComputeSingularValues(ksp, PETSC_TRUE));
+  CFD_PETSC(KSPSetConvergenceTest(ksp, KSPConvergedSkip, nullptr, nullptr));
+  Vec x, b;
+  CFD_PETSC(MatCreateVecs(A, &x, &b));
+  PetscInt lo, hi;
+  CFD_PETSC(VecGetOwnershipRange(b, &lo, &hi));
+  for (PetscInt r = lo; r < hi; ++r) CFD_PETSC(VecSetValue(b, r, std::sin(1.7 * r) + 0.3, INSERT_VALUES));
+  CFD_PETSC(VecAssemblyBegin(b));
+  CFD_PETSC(VecAssemblyEnd(b));
+  CFD_PETSC(KSPSolve(ksp, b, x));
+  PetscReal emax, emin;
+  CFD_PETSC(KSPComputeExtremeSingularValues(ksp, &emax, &emin));
+  VecDestroy(&x);
+  VecDestroy(&b);
+  KSPDestroy(&ksp);
+  return emax;
+}
+
 }  // namespace
 
 TEST(PressureSolver, PoissonSecondOrderAndGridIndependentIterations) {
@@ -155,30 +214,7 @@ TEST(PressureSolver, SetUpsSolveBitwiseTheSameOnAnySplit) {
   for (int pass = 0; pass < 2; ++pass) {
     gas::PressureSolver ps(g, 1e-10, 0, false);
     ASSERT_GE(ps.levels(), 3);
-    const auto box = g.owned();
-    auto coef = [](Int i, Int k) { return std::exp(3 * std::sin(0.37 * i) * std::cos(0.23 * k)); };
-    PetscScalar*** b;
-    CFD_PETSC(DMDAVecGetArray(g.pda(), ps.rhs(), &b));
-    for (Int k = box.lo[2]; k < box.hi[2]; ++k)
-      for (Int i = box.lo[0]; i < box.hi[0]; ++i) {
-        MatStencil row{k, 0, i, 0}, cols[5];
-        PetscScalar vals[5];
-        int nc = 1;
-        double diag = k == n[2] - 1 ? 2 * coef(i, k) : 0;  // an outlet on top
-        const Int nb[4][2] = {{i - 1, k}, {i + 1, k}, {i, k - 1}, {i, k + 1}};
-        for (const auto& m : nb) {
-          if (m[0] < 0 || m[0] >= n[0] || m[1] < 0 || m[1] >= n[2]) continue;
-          const double c = 0.5 * (coef(i, k) + coef(m[0], m[1]));
-          cols[nc] = MatStencil{m[1], 0, m[0], 0};
-          vals[nc++] = -c;
-          diag += c;
-        }
-        cols[0] = row;
-        vals[0] = diag;
-        CFD_PETSC(MatSetValuesStencil(ps.matrix(), 1, &row, nc, cols, vals, INSERT_VALUES));
-        b[k][0][i] = std::cos(0.05 * i) + 1e-3 * k;
-      }
-    CFD_PETSC(DMDAVecRestoreArray(g.pda(), ps.rhs(), &b));
+    assemble_varying(ps, g, n);
     EXPECT_LE(ps.solve(), 40);
     if (pass == 0) {
       CFD_PETSC(VecDuplicate(ps.solution(), &first));
@@ -190,4 +226,46 @@ TEST(PressureSolver, SetUpsSolveBitwiseTheSameOnAnySplit) {
     }
   }
   VecDestroy(&first);
+}
+
+// The Chebyshev smoothers take their spectrum from Gershgorin's discs (max_i sum_j |a_ij| / a_ii), not from
+// PETSc's 10-step Krylov estimate: on every smoothed level the bound lies above the largest eigenvalue of
+// D^-1 A (found independently by 80 Lanczos steps; a bound below it would make the smoother amplify the
+// modes above): within 1 % of it on the finest level (an M-matrix), within 2.2x on the Galerkin levels
+// (measured 1.56x and 2.02x: their off-diagonal entries of either sign all count), and CG + multigrid
+// needs no more iterations with the bounds than
+// with PETSc's estimate (-mg_levels_ksp_chebyshev_esteig 0,0.1,0,1.1, PETSc's default transform), on a
+// coefficient varying by e^6, pseudo-2-D and 3-D (Galerkin operators of 9 and 27 points).
+TEST(PressureSolver, SmoothersBoundedByGershgorin) {
+  const int size = test::size_of(PETSC_COMM_WORLD);
+  for (const Int3& n : {Int3{80, 1, 320}, Int3{32, 32, 48}}) {
+    config::DomainConfig dom{{0, 0, 0}, {n[0] * 1e-3, n[1] * 1e-3, n[2] * 1e-3}};
+    config::GridConfig gc{n, {false, false, false}};
+    grid::Grid g(PETSC_COMM_WORLD, dom, gc);
+    int its[2];
+    for (int petsc = 0; petsc < 2; ++petsc) {
+      if (petsc) CFD_PETSC(PetscOptionsSetValue(nullptr, "-mg_levels_ksp_chebyshev_esteig", "0,0.1,0,1.1"));
+      gas::PressureSolver ps(g, 1e-10, 0, false);
+      ASSERT_GE(ps.levels(), 3);
+      assemble_varying(ps, g, n);
+      its[petsc] = ps.solve();
+      if (petsc) {
+        CFD_PETSC(PetscOptionsClearValue(nullptr, "-mg_levels_ksp_chebyshev_esteig"));
+        EXPECT_EQ(ps.smoother_bound(ps.levels() - 1), 0.0);  // PETSc's estimate in use
+        continue;
+      }
+      for (Int l = 1; l < ps.levels(); ++l) {
+        const double bound = ps.smoother_bound(l), lambda = jacobi_lambda_max(ps.level_matrix(l));
+        if (test::rank_of(PETSC_COMM_WORLD) == 0)
+          std::printf("  %dx%dx%d at %d ranks, level %d: Gershgorin %.4f, Lanczos %.4f\n", static_cast<int>(n[0]),
+                      static_cast<int>(n[1]), static_cast<int>(n[2]), size, static_cast<int>(l), bound, lambda);
+        EXPECT_GE(bound, lambda * (1 - 1e-12)) << "level " << l;
+        EXPECT_LE(bound, (l == ps.levels() - 1 ? 1.01 : 2.2) * lambda) << "level " << l;
+      }
+    }
+    if (test::rank_of(PETSC_COMM_WORLD) == 0)
+      std::printf("  %dx%dx%d at %d ranks: CG + MG iterations to 1e-10 %d (Gershgorin), %d (PETSc's estimate)\n",
+                  static_cast<int>(n[0]), static_cast<int>(n[1]), static_cast<int>(n[2]), size, its[0], its[1]);
+    EXPECT_LE(its[0], its[1] + 1);
+  }
 }

@@ -38,6 +38,11 @@ class PressureSolver {
   std::string describe() const;
   static constexpr long long kDirectMaxCells = 12000;
   Real last_solve_seconds() const { return last_seconds_; }
+  // Multigrid: the operator of level l (PCMG's numbering, 0 the coarsest, levels() - 1 the matrix()) as of
+  // the last set-up, and the Chebyshev smoother's upper bound on the spectrum of D^-1 A there (0 where
+  // PETSc estimates it, and for level 0, which is solved directly).
+  Mat level_matrix(Int l) const { return l == levels_ - 1 ? A_ : coarse_.at(l); }
+  double smoother_bound(Int l) const { return l < static_cast<Int>(bounds_.size()) ? bounds_[l] : 0.0; }
 
  private:
   const grid::Grid& g_;
@@ -47,6 +52,11 @@ class PressureSolver {
   // transpose R_[l], the product A_l P_[l] in AP_[l], and the Galerkin operator of level l in coarse_[l].
   std::vector<Mat> P_, R_, AP_, coarse_;
   void galerkin_operators();
+  // The multigrid smoothers' spectrum from Gershgorin's discs (smoother_bounds()), unless the user asked
+  // PETSc to estimate it (-mg_levels_ksp_chebyshev_esteig).
+  bool chebyshev_bounds_ = false;
+  std::vector<double> bounds_;
+  void smoother_bounds();
   Mat A_ = nullptr;
   Vec b_ = nullptr, x_ = nullptr;
   KSP ksp_ = nullptr;
