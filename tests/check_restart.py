@@ -14,8 +14,9 @@ stopped and continued with --restart, against the same run uninterrupted.
                     each dataset's largest magnitude). The gas's pressure solve and reductions sum in another
                     order on another split, so the fields differ in the last bits from the first step on
                     and the continued run builds its neighbour lists at the restart, so contact forces sum
-                    in another order: measured <= 5.6e-14 after 5 steps (2 -> 4), hence the limit. Later the
-                    DEM's chaos makes the runs part.
+                    in another order: measured <= 5.6e-14 after 5 steps (2 -> 4) with the LU factorisation of
+                    the pressure, 1.56e-13 with the Cholesky one (session 18), hence the limit. Later the DEM's
+                    chaos makes the runs part.
 
   check_restart.py MPIEXEC CFDDEM CASE
 """

@@ -160,25 +160,25 @@ PressureSolver::PressureSolver(const grid::Grid& g, Real rtol, Real atol, bool s
   const std::vector<Layout> layouts = mg_layouts(g);
   levels_ = static_cast<Int>(layouts.size());
   // A small grid one cell across (a pseudo-2-D bed: 30 x 50, 60 x 150 cells) is cheapest to solve directly:
-  // each rank factors the whole operator (nested-dissection LU)
+  // each rank factors the whole operator (Cholesky, as it is SPD; nested-dissection ordering)
   // once per flow step, and CG then converges in one iteration in every outer iteration. Measured with
   // tools/bench (docs/benchmarks.md): at 9,000 cells the step costs 0.58x PCMG's on 2 ranks, at 36,000 cells
   // about the same, and on 3-D grids of 4,000 cells already 2-8x more; hence the limit. Cholesky factors
-  // 60 x 150 cells in half LU's time but was not taken: docs/parallel.md, "The pressure solve at more ranks".
+  // 60 x 150 cells in 0.6 of LU's time, 0.55 at 2 ranks (docs/parallel.md, "The direct solve by Cholesky").
   const Int3& n = g.cells();
   const bool one_across = n[0] == 1 || n[1] == 1 || n[2] == 1;
   direct_ = !singular && (choice == config::PressurePc::Direct ||
                           (choice == config::PressurePc::Auto && one_across && g.global_cells() <= kDirectMaxCells));
   if (direct_) {
-    PC lu = pc;
+    PC factor = pc;
     if (size > 1) {
       CFD_PETSC(PCSetType(pc, PCREDUNDANT));
       KSP inner;
       CFD_PETSC(PCRedundantGetKSP(pc, &inner));
-      CFD_PETSC(KSPGetPC(inner, &lu));
+      CFD_PETSC(KSPGetPC(inner, &factor));
     }
-    CFD_PETSC(PCSetType(lu, PCLU));
-    CFD_PETSC(PCFactorSetMatOrderingType(lu, MATORDERINGND));
+    CFD_PETSC(PCSetType(factor, PCCHOLESKY));
+    CFD_PETSC(PCFactorSetMatOrderingType(factor, MATORDERINGND));
   } else if (levels_ >= 2) {
     CFD_PETSC(PCSetType(pc, PCMG));
     CFD_PETSC(PCMGSetLevels(pc, levels_, nullptr));
@@ -277,7 +277,8 @@ std::string PressureSolver::describe() const {
   CFD_PETSC(KSPGetPC(ksp_, &pc));
   PCType type;
   CFD_PETSC(PCGetType(pc, &type));
-  if (direct_ && (std::string(type) == PCREDUNDANT || std::string(type) == PCLU)) return "direct (LU, nested dissection)";
+  if (direct_ && (std::string(type) == PCREDUNDANT || std::string(type) == PCCHOLESKY))
+    return "direct (Cholesky, nested dissection)";
   if (std::string(type) == PCMG) return format("multigrid, %d levels", static_cast<int>(levels_));
   return type;  // GAMG, or what -pc_type asked for
 }
