@@ -185,8 +185,8 @@ void declare(Section& s, CaseConfig& cfg) {
              {{"auto", PressurePc::Auto}, {"multigrid", PressurePc::Multigrid}, {"direct", PressurePc::Direct}})
       .def(PressurePc::Auto)
       .help("auto: direct on a grid one cell across of at most 12,000 cells (its results agree across rank "
-            "counts to round-off), else multigrid; direct: CG with the Cholesky factors of the whole operator on every "
-            "rank, any grid (their cost grows much faster than the cells); multigrid: CG with geometric "
+            "counts to round-off), else multigrid; direct: CG with the Cholesky factors of the whole operator on "
+            "every rank, any grid (their cost grows much faster than the cells); multigrid: CG with geometric "
             "multigrid, or algebraic (GAMG) where the grid cannot be coarsened");
   sol.integer("max_outer", cfg.solver.max_outer).def(20).ge(1).le(1000).help("most pressure-correction iterations per step");
   sol.choice("advection", cfg.solver.advection, {{"tvd", Advection::Tvd}, {"upwind", Advection::Upwind}})

@@ -83,7 +83,9 @@ PoissonResult solve_poisson(const Int3& n, Int* levels = nullptr, config::Pressu
 // cells), an outlet on top, walls elsewhere; 7-point, or 5-point on a grid one cell across.
 void assemble_varying(gas::PressureSolver& ps, const grid::Grid& g, const Int3& n) {
   const auto box = g.owned();
-  auto coef = [](Int i, Int j, Int k) { return std::exp(3 * std::sin(0.37 * i) * std::cos(0.23 * k) * std::cos(0.31 * j)); };
+  auto coef = [](Int i, Int j, Int k) {
+    return std::exp(3 * std::sin(0.37 * i) * std::cos(0.23 * k) * std::cos(0.31 * j));
+  };
   PetscScalar*** b;
   CFD_PETSC(DMDAVecGetArray(g.pda(), ps.rhs(), &b));
   for (Int k = box.lo[2]; k < box.hi[2]; ++k)
@@ -93,7 +95,8 @@ void assemble_varying(gas::PressureSolver& ps, const grid::Grid& g, const Int3& 
         PetscScalar vals[7];
         int nc = 1;
         double diag = k == n[2] - 1 ? 2 * coef(i, j, k) : 0;  // an outlet on top
-        const Int nb[6][3] = {{i - 1, j, k}, {i + 1, j, k}, {i, j - 1, k}, {i, j + 1, k}, {i, j, k - 1}, {i, j, k + 1}};
+        const Int nb[6][3] = {{i - 1, j, k}, {i + 1, j, k}, {i, j - 1, k},
+                              {i, j + 1, k}, {i, j, k - 1}, {i, j, k + 1}};
         for (const auto& m : nb) {
           if (m[0] < 0 || m[0] >= n[0] || m[1] < 0 || m[1] >= n[1] || m[2] < 0 || m[2] >= n[2]) continue;
           const double c = 0.5 * (coef(i, j, k) + coef(m[0], m[1], m[2]));

@@ -1,10 +1,9 @@
 // The pressure-correction system: a 7-point SPD operator on the pressure DMDA, solved with KSP.
 // Default: CG with PCMG (V-cycles, cell-centred linear prolongation, Galerkin coarse operators formed as
-// R (A P), Chebyshev-Jacobi smoothing), levels halving every direction down to about 500 cells (or 2 a rank), the
-// coarsest gathered onto one rank and factored there (PCTELESCOPE); on a
-// grid one cell across of at most kDirectMaxCells cells, CG with a direct Cholesky factorisation
-// (PCREDUNDANT in parallel). Everything can be overridden with PETSc options (-ksp_type, -pc_type,
-// -mg_levels_*).
+// R (A P), Chebyshev-Jacobi smoothing on Gershgorin bounds), levels halving every direction down to about
+// 500 cells (or 2 a rank), the coarsest gathered onto one rank and factored there (PCTELESCOPE); on a grid
+// one cell across of at most kDirectMaxCells cells, CG with a direct Cholesky factorisation (PCREDUNDANT
+// in parallel). Everything can be overridden with PETSc options (-ksp_type, -pc_type, -mg_levels_*).
 #pragma once
 #include <petscksp.h>
 
@@ -33,8 +32,8 @@ class PressureSolver {
   // Returns the iteration count; throws on divergence.
   Int solve(bool reuse_pc = false);
   Int levels() const { return levels_; }
-  // The preconditioner in use, for the run's header: "direct (Cholesky, nested dissection)", "multigrid, N levels",
-  // or PETSc's name of the type chosen with -pc_type.
+  // The preconditioner in use, for the run's header: "direct (Cholesky, nested dissection)",
+  // "multigrid, N levels", or PETSc's name of the type chosen with -pc_type.
   std::string describe() const;
   static constexpr long long kDirectMaxCells = 12000;
   Real last_solve_seconds() const { return last_seconds_; }
